@@ -1,10 +1,11 @@
 """Command line (CONTRACT.md "Command line"): rank-0 messages and exit codes.
 
-    ipmpi DECK_OR_SCENE [--out FILE] [--set SECTION.KEY=VALUE ...] [--check] [--walltime HH:MM:SS]
+    ipmpi DECK_OR_SCENE [--out FILE] [--set SECTION.KEY=VALUE ...] [--check] [--restart FILE] [--walltime HH:MM:SS]
     ipmpi scenes
     ipmpi plot FILE [--field rho] [--snapshot -1] [-o out.png]
 
-Exit status: 0 done, 2 bad deck or usage, 3 numerical breakdown (after a final snapshot).
+Exit status: 0 done (also: stopped by --walltime, SIGTERM or SIGUSR1 after writing a
+checkpoint), 2 bad deck or usage, 3 numerical breakdown (after a final snapshot).
 """
 import os
 
@@ -13,6 +14,7 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import signal  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 import traceback  # noqa: E402
@@ -38,7 +40,10 @@ def _parser():
     p.add_argument("--set", metavar="SECTION.KEY=VALUE", action="append", default=[],
                    help="override one deck value, e.g. --set grid.h=0.001 or --set regions[1].rho=2.0")
     p.add_argument("--check", action="store_true", help="validate the deck, print the set-up and exit")
-    p.add_argument("--walltime", metavar="HH:MM:SS", help="stop cleanly (final snapshot, exit 0) before this wall time")
+    p.add_argument("--restart", metavar="FILE",
+                   help="continue from a checkpoint, or from the last complete snapshot of an output file")
+    p.add_argument("--walltime", metavar="HH:MM:SS",
+                   help="stop cleanly before this wall time: checkpoint, exit 0 (SIGTERM and SIGUSR1 do the same)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     return p
 
@@ -89,13 +94,19 @@ def main(argv=None):
             if rank == 0:
                 print(describe_setup(setup, dims, comm.Get_size()))
             return EXIT_OK
+        state = None
+        if args.restart:
+            from .domain.decomposition import choose_dims
+            from .io.checkpoint import read_state
+            dims = choose_dims(setup.deck.grid.decomposition, comm.Get_size(), setup.nz, setup.nr, setup.source)
+            state = read_state(args.restart, comm, setup, (comm.Get_size(), dims))
         from .simulation import Simulation
-        sim = Simulation(setup, comm)
+        sim = Simulation(setup, comm, state)
     except (DeckError, UsageError) as exc:
         say(f"error: {exc}")
         return EXIT_USAGE
     try:
-        return run(sim, wall=wall, quiet=args.quiet, say=say)
+        return run(sim, wall=wall, quiet=args.quiet, say=say, state=state, argv=argv)
     except Exception:
         sys.stderr.write(f"ipmpi: rank {rank} failed:\n{traceback.format_exc()}")
         sys.stderr.flush()
@@ -137,7 +148,22 @@ def warm_numba(comm):
         warm()
 
 
-def run(sim, wall=None, quiet=False, say=print):
+STOP_WALLTIME = 1000
+STOP_SIGNALS = {signal.SIGTERM: "SIGTERM", signal.SIGUSR1: "SIGUSR1"}
+
+
+def _install_stop_handlers(sim):
+    """SIGTERM and SIGUSR1 (what SLURM sends before the limit) ask for a clean stop;
+    the ranks agree on the step in the next dt reduction."""
+    def handler(signum, frame):
+        sim.stop_request = max(sim.stop_request, int(signum))
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, handler)
+
+
+def run(sim, wall=None, quiet=False, say=print, state=None, argv=None):
+    from .diagnostics.timings import S_IO
+    from .io.checkpoint import write_checkpoint
     from .io.snapshots import OutputFile
     from .io.xdmf import write_xdmf
     from .simulation import Breakdown
@@ -145,26 +171,45 @@ def run(sim, wall=None, quiet=False, say=print):
     t_start = time.time()
     setup, dom = sim.setup, sim.dom
     comm = dom.world
+    runc = setup.deck.run
+    _install_stop_handlers(sim)
     warm_numba(comm)
+    how = f", restarted from {state.source} of {state.path} at step {state.step}, t = {state.time:.6g}" if state else ""
     say(f"ipmpi: {setup.title or setup.source}: {setup.nz} x {setup.nr} cells, {sim.n_global} particles, "
-        f"{dom.describe()}, output {setup.output}")
-    out = OutputFile(dom, setup, setup.output)
+        f"{dom.describe()}, output {setup.output}{how}")
+    out = OutputFile(dom, setup, setup.output, resume=state.snapshot_count if state else None)
 
     io_time = [0.0]
 
-    def snapshot():
+    def timed_io(write):
         t0 = time.time()
-        sim.grid_stage()
-        out.write_snapshot(sim.t, sim.step_count, sim.P, sim.pressures(), sim.nodes, sim.cls, sim.ledger)
-        if dom.rank == 0:
-            write_xdmf(setup.output)
-        comm.Barrier()
+        held = sim.timings.now.copy()    # the snapshot's grid stage is I/O time, not step time
+        result = write()
+        sim.timings.now[:] = held
         io_time[0] += time.time() - t0
+        sim.timings.add(S_IO, time.time() - t0)
+        return result
 
-    snapshot()
-    n_out = setup.deck.run.snapshots + 1
+    def snapshot():
+        def write():
+            sim.grid_stage()
+            out.write_snapshot(sim.t, sim.step_count, sim.P, sim.pressures(), sim.nodes, sim.cls, sim.ledger,
+                               sim.timings)
+            if dom.rank == 0:
+                write_xdmf(setup.output)
+            comm.Barrier()
+        timed_io(write)
+
+    def checkpoint():
+        return timed_io(lambda: write_checkpoint(sim, out.count, runc.keep_checkpoints))
+
+    if state is None:
+        snapshot()
+    n_out = runc.snapshots + 1
     times = [setup.t_end * k / n_out for k in range(1, n_out + 1)]
-    next_out = 0
+    next_out = next((k for k, tk in enumerate(times) if tk > sim.t * (1 + 1e-12)), len(times))
+    chk_dt, chk_steps = runc.checkpoint_every, runc.checkpoint_every_steps
+    next_chk = (int(sim.t / chk_dt + 1e-9) + 1) * chk_dt if chk_dt > 0 else None
     last_print = time.time()
     t_loop = time.time()
     io_time[0] = 0.0
@@ -172,14 +217,13 @@ def run(sim, wall=None, quiet=False, say=print):
     status, message = "done", ""
     try:
         while next_out < len(times):
-            if sim.step_count >= setup.deck.run.max_steps:
+            if sim.step_count >= runc.max_steps:
                 status = "stopped"
-                message = f"run.max_steps = {setup.deck.run.max_steps} reached at t = {sim.t:.6g}"
+                message = f"run.max_steps = {runc.max_steps} reached at t = {sim.t:.6g}"
+                snapshot()
                 break
-            if wall is not None and _over_walltime(comm, t_start, wall):
-                status = "stopped"
-                message = f"--walltime reached at step {sim.step_count}, t = {sim.t:.6g}"
-                break
+            if wall is not None and _over_walltime(t_start, wall):
+                sim.stop_request = max(sim.stop_request, STOP_WALLTIME)
             t_stop = times[next_out]
             dt = sim.advance(t_stop)
             psteps += sim.n_global
@@ -187,8 +231,22 @@ def run(sim, wall=None, quiet=False, say=print):
                 sim.t = t_stop if abs(sim.t - t_stop) < 1e-9 * max(dt, 1e-300) else sim.t
                 snapshot()
                 next_out += 1
+            due = (next_chk is not None and sim.t >= next_chk * (1 - 1e-12)) or \
+                  (chk_steps > 0 and sim.step_count % chk_steps == 0)
+            if sim.stop_now and next_out < len(times):
+                why = "--walltime reached" if sim.stop_code == STOP_WALLTIME else f"{STOP_SIGNALS.get(sim.stop_code, 'signal')} received"
+                path = checkpoint()
+                status = "stopped"
+                resume = _resume_command(argv or [setup.source], setup.output, path)
+                message = (f"{why}: stopped at step {sim.step_count}, t = {sim.t:.6g}; checkpoint {path}; "
+                           f"resume with: {resume}")
+                break
+            if due and next_out < len(times):
+                checkpoint()
+                while next_chk is not None and next_chk <= sim.t * (1 + 1e-12):
+                    next_chk += chk_dt
             now = time.time()
-            if not quiet and (now - last_print >= setup.deck.run.progress_every or next_out == len(times)):
+            if not quiet and (now - last_print >= runc.progress_every or next_out == len(times)):
                 last_print = now
                 el = now - t_loop
                 rate = psteps / el if el > 0 else 0.0
@@ -203,22 +261,39 @@ def run(sim, wall=None, quiet=False, say=print):
         out.finish("breakdown", msg)
         return EXIT_BREAKDOWN
     if status != "done":
-        snapshot()
-        say(f"ipmpi: {message}; last state written to {setup.output}")
+        say(f"ipmpi: {message}" + ("" if "checkpoint" in message else f"; last state written to {setup.output}"))
     out.finish(status, message)
     el = time.time() - t_loop
     steps_time = max(el - io_time[0], 1e-9)
     say(f"ipmpi: {status}: {sim.step_count} steps to t = {sim.t:.6g} in {el:.2f} s "
         f"({psteps / steps_time / dom.size:.3e} particle-steps/s per rank in the steps, "
         f"{io_time[0]:.2f} s writing snapshots); wrote {setup.output}")
+    summary = sim.timings.summary()
+    if summary:
+        say(f"ipmpi: {summary}")
     return EXIT_OK
 
 
-def _over_walltime(comm, t_start, wall):
-    from mpi4py import MPI
-    margin = max(5.0, 0.05 * wall)   # room for the final snapshot
-    over = 1 if time.time() - t_start > wall - margin else 0
-    return comm.allreduce(over, op=MPI.MAX) > 0
+def _resume_command(argv, output, path):
+    """The command line that continues this run: the same arguments, --restart CHECKPOINT."""
+    import shlex
+    keep, skip = [], False
+    for a in argv:
+        if skip:
+            skip = False
+            continue
+        if a in ("--restart", "--walltime", "--out"):
+            skip = True
+            continue
+        if a.startswith(("--restart=", "--walltime=", "--out=")):
+            continue
+        keep.append(a)
+    return "ipmpi " + " ".join(shlex.quote(a) for a in keep + ["--out", str(output), "--restart", str(path)])
+
+
+def _over_walltime(t_start, wall):
+    margin = max(5.0, 0.05 * wall)   # room for the final checkpoint
+    return time.time() - t_start > wall - margin
 
 
 if __name__ == "__main__":

@@ -51,6 +51,9 @@ class Run(_Table):
     snapshots: Annotated[int, Field(ge=0, le=100000)] = 4  # evenly spaced after t = 0
     max_steps: Annotated[int, Field(gt=0)] = 1_000_000_000
     progress_every: NonNeg = 2.0              # seconds between progress lines (0: every step)
+    checkpoint_every: NonNeg = 0.0            # simulated time between checkpoints (0: none)
+    checkpoint_every_steps: Annotated[int, Field(ge=0)] = 0   # steps between checkpoints (0: none)
+    keep_checkpoints: Annotated[int, Field(ge=1)] = 2          # the newest this many are kept
 
 
 class Grid(_Table):
@@ -60,6 +63,8 @@ class Grid(_Table):
     h: PosFloat
     decomposition: Union[Literal["auto", "slab", "block"],
                          IntPair] = "auto"
+    balance_factor: Annotated[float, Field(ge=1)] = 1.2   # move the cuts when max/mean particles per rank exceeds this
+    balance_every: Annotated[int, Field(ge=0)] = 20       # steps between load checks (0: static decomposition)
 
 
 Side = Optional[Literal["wall", "outflow", "axis"]]

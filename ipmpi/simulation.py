@@ -3,11 +3,13 @@
 step/, the MPI in domain/ and io/."""
 import numpy as np
 
-from .diagnostics.ledger import Ledger, totals
+from .diagnostics.ledger import Ledger, minima, totals
+from .diagnostics.timings import (C_HALO_B, C_MIG_B, S_HALO, S_MIGRATE, S_NODES, S_P2G, S_RED, S_UPDATE,
+                                  Timings)
 from .domain.decomposition import Domain
 from .domain.halo import forward_exchange, reverse_exchange
-from .domain.migrate import migrate, remove_marked
-from .particles import F_E, F_R, F_RHO, F_Z, paint
+from .domain.migrate import migrate, redistribute, remove_marked
+from .particles import F_E, F_R, F_RHO, F_Z, Particles, paint
 from .step import N_ACC, N_NODE
 from .step.nodes import classify_nodes, node_values, pressure_gradient, velocity_divergence
 from .step.p2g import evaluate_eos, particle_to_grid
@@ -21,14 +23,20 @@ class Breakdown(Exception):
 
 
 class Simulation:
-    def __init__(self, setup, comm):
+    def __init__(self, setup, comm, state=None):
+        """A new run painted from the deck, or (state from io.checkpoint.read_state) a restarted one."""
         self.setup = setup
-        self.dom = dom = Domain(comm, setup)
-        self.P = paint(setup, tuple(int(c) for c in dom.cells))
-        self.acc = np.zeros(dom.shape + (N_ACC,))       # particle->grid sums, then node derivatives
-        self.mask = np.zeros(dom.shape, dtype=np.int32)
-        self.nodes = np.zeros(dom.shape + (N_NODE,))
-        self.cls = np.zeros(dom.shape, dtype=np.int8)
+        self.dom = dom = Domain(comm, setup, state.cuts if state is not None else None)
+        self.timings = Timings(dom.world)
+        if state is None:
+            self.P = paint(setup, tuple(int(c) for c in dom.cells))
+        else:
+            n = state.ids.size
+            self.P = P = Particles(int(n * 1.05) + 64)
+            P.f[:, :n], P.ids[:n], P.mat[:n], P.n = state.f, state.ids, state.mat, n
+            if not state.same_layout:
+                redistribute(dom, P, setup)   # another rank count or decomposition: by position
+        self._allocate_grid()
         self.dest = np.zeros(self.P.capacity, dtype=np.int8)
         self.ledger = Ledger()
         num = setup.deck.numerics
@@ -37,29 +45,56 @@ class Simulation:
         self.split_area, self.split_gen = num.split_area, num.split_generations
         b = setup.bc
         self.bc = np.array([b["z_lo"], b["z_hi"], b["r_lo"], b["r_hi"]], dtype=np.int64)
-        # the kernels' geometry: [z0, r0, h, z_hi, r_hi, alpha] and [nz, nr, oz, or_]
+        # the kernels' geometry: [z0, r0, h, z_hi, r_hi, alpha]
         self.geo = np.array([setup.lo[0], setup.lo[1], setup.h, setup.hi[0], setup.hi[1], setup.alpha])
-        self.ints = np.array([setup.nz, setup.nr, dom.oz, dom.or_], dtype=np.int64)
         self.inv_h = 1.0 / setup.h
-        self.t = 0.0
-        self.step_count = 0
-        self.n_far = 0
-        self.n_global = int(dom.world.allreduce(self.P.n))
         self.local = np.zeros(N_LEDGER)
-        self.timers = {}
-        self._record_ledger(0.0)
+        self.n_global = int(dom.world.allreduce(self.P.n))
+        self.stop_request = 0      # set by a signal handler or the wall clock; agreed on in the dt reduction
+        self.stop_now = False
+        self.stop_code = 0
+        if state is None:
+            self.t = 0.0
+            self.step_count = 0
+            self.n_far = 0
+            self._record_ledger(0.0)
+        else:
+            self.t, self.step_count, self.n_far = state.time, state.step, state.n_far if dom.rank == 0 else 0
+            self.ledger.rows = list(state.ledger_rows)
+            if self.ledger.rows:
+                last = self.ledger.table()
+                self.ledger.out = np.array([last[c][-1] for c in ("out_mass", "out_momentum_z", "out_momentum_r",
+                                                                  "out_energy")])
+            if state.history is not None:
+                self.timings.restore(*state.history)
+
+    def _allocate_grid(self):
+        """Node arrays of this rank's frame (again after the cuts move)."""
+        dom = self.dom
+        self.acc = np.zeros(dom.shape + (N_ACC,))       # particle->grid sums, then node derivatives
+        self.mask = np.zeros(dom.shape, dtype=np.int32)
+        self.nodes = np.zeros(dom.shape + (N_NODE,))
+        self.cls = np.zeros(dom.shape, dtype=np.int8)
+        # [nz, nr, oz, or_]: the global node index of local node 0
+        self.ints = np.array([self.setup.nz, self.setup.nr, dom.oz, dom.or_], dtype=np.int64)
 
     # ------------------------------------------------------------ stages
     def grid_stage(self):
         """Stages I and II and the node derivatives, on the current particles."""
-        s, dom, P = self.setup, self.dom, self.P
+        s, dom, P, T = self.setup, self.dom, self.P, self.timings
+        T.start()
         smax, nbad = particle_to_grid(P.f, P.mat, P.n, s.eos_kind, s.eos_par, self.geo, self.ints,
                                       self.acc, self.mask, P.p, P.c)
-        reverse_exchange(dom, self.acc, self.mask)
+        T.lap(S_P2G)
+        T.bytes(C_HALO_B, reverse_exchange(dom, self.acc, self.mask))
+        T.lap(S_HALO)
         node_values(self.acc, self.mask, self.nodes)
-        forward_exchange(dom, self.nodes, self.bc)
+        T.lap(S_NODES)
+        T.bytes(C_HALO_B, forward_exchange(dom, self.nodes, self.bc))
+        T.lap(S_HALO)
         classify_nodes(self.nodes, self.cls)
         max_div = pressure_gradient(self.nodes, self.cls, self.inv_h, self.acc, s.lo[1] + dom.or_ * s.h, s.h, s.alpha)
+        T.lap(S_NODES)
         return smax, nbad, max_div
 
     def time_step(self, smax, nbad, max_div, t_stop):
@@ -67,8 +102,10 @@ class Simulation:
         dt = self.cfl * self.setup.h / smax if smax > 0.0 else np.inf
         if max_div > 0.0:
             dt = min(dt, self.divv_limit / max_div)
-        red = self.dom.min_array(np.array([dt, -float(nbad + self.n_far)]))
+        red = self.dom.min_array(np.array([dt, -float(nbad + self.n_far), -float(self.stop_request)]))
         dt, bad = red[0], -red[1]
+        self.stop_now = red[2] < 0    # every rank agrees: stop after this step
+        self.stop_code = int(-red[2])
         if bad > 0:
             raise Breakdown("a particle has a bad state (NaN, rho <= 0 or e < 0) or jumped over a whole subdomain")
         if not np.isfinite(dt):
@@ -79,14 +116,17 @@ class Simulation:
 
     def advance(self, t_stop):
         """One step of the IP method (METHOD.md section 3)."""
-        s, dom, P = self.setup, self.dom, self.P
+        s, dom, P, T = self.setup, self.dom, self.P, self.timings
         smax, nbad, max_div = self.grid_stage()
         dt = self.time_step(smax, nbad, max_div, t_stop)
+        T.lap(S_RED)
         r_node0 = s.lo[1] + dom.or_ * s.h
         for _ in range(8):
             # |divV| dt of the velocity after the step stays within the limit: shorten dt if not
             div1 = velocity_divergence(self.nodes, self.cls, self.inv_h, self.acc, dt, r_node0, s.h, s.alpha)
+            T.lap(S_NODES)
             div1 = dom.max_array(np.array([div1]))[0] if dom.size > 1 else div1
+            T.lap(S_RED)
             if div1 * dt <= 1.5 * self.divv_limit:
                 break
             dt *= self.divv_limit / (div1 * dt)
@@ -96,7 +136,9 @@ class Simulation:
         nbad, first, n_leave = grid_to_particle_update(
             P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.nodes, self.geo, self.ints, dt, smooth,
             self.B, self.B2, self.bc, self.dest, self.local)
+        T.lap(S_UPDATE)
         sums = dom.sum_array(np.concatenate([self.local, [nbad, P.n - n_leave]]))
+        T.lap(S_RED)
         if sums[N_LEDGER] > 0:
             where = dom.world.gather(None if nbad == 0 else self._describe(P.f_new, first), root=0)
             where = next((w for w in where if w), "") if dom.rank == 0 else ""
@@ -110,13 +152,19 @@ class Simulation:
             if n_split:
                 P.reserve(P.n + 3 * n_split)
                 P.n = split_particles(P.f, P.ids, P.mat, P.n, self.geo, self.split_area, self.split_gen)
-        self.n_far, self.dest = migrate(dom, P, s, self.dest)
+        T.lap(S_UPDATE)
+        self.n_far, self.dest, nbytes = migrate(dom, P, s, self.dest)
+        T.bytes(C_MIG_B, nbytes)
+        T.lap(S_MIGRATE)
         self.t += dt
         self.step_count += 1
         self.n_global = int(sums[N_LEDGER + 1])
         self.ledger.out += [sums[L_OUT_MASS], sums[L_OUT_MZ], sums[L_OUT_MR], sums[L_OUT_IE] + sums[L_OUT_KE]]
+        low = dom.min_array(minima(P.f, P.n))
         self.ledger.record(self.step_count, self.t, dt, self.n_global, sums[L_MASS], sums[L_MZ], sums[L_MR],
-                           sums[L_IE], sums[L_KE])
+                           sums[L_IE], sums[L_KE], low[0], low[1])
+        T.lap(S_RED)
+        T.end_step(self.step_count, P.n)
         return dt
 
     def _describe(self, f, k):
@@ -129,7 +177,8 @@ class Simulation:
         out = np.zeros(5)
         totals(self.P.f, self.P.n, out)
         g = self.dom.sum_array(out)
-        self.ledger.record(self.step_count, self.t, dt, self.n_global, *g)
+        low = self.dom.min_array(minima(self.P.f, self.P.n))
+        self.ledger.record(self.step_count, self.t, dt, self.n_global, *g, *low)
 
     def pressures(self):
         P, s = self.P, self.setup

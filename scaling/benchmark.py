@@ -18,7 +18,6 @@ Timings inform; no test depends on them.
 """
 import argparse
 import json
-import os
 import re
 import shutil
 import subprocess
@@ -28,10 +27,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-IPMPI = str(Path(sys.executable).parent / "ipmpi")
-ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-           OMPI_MCA_btl_vader_single_copy_mechanism="none", OMPI_MCA_rmaps_base_oversubscribe="1",
-           NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1")
+from ipmpi.launch import command, mpi_env  # noqa: E402
+
+ENV = mpi_env()
 RATE = re.compile(r"\(([0-9.e+]+) particle-steps/s per rank in the steps, ([0-9.]+) s writing")
 
 
@@ -48,9 +46,7 @@ WRAP = ("import resource, subprocess, sys; p = subprocess.run(sys.argv[1:]); "
 
 
 def run(args, ranks, env=ENV):
-    cmd = [IPMPI] + args
-    if ranks > 1:
-        cmd = ["mpirun", "--oversubscribe", "-n", str(ranks)] + cmd
+    cmd = command(args, ranks)
     t0 = time.time()
     proc = subprocess.run([sys.executable, "-c", WRAP] + cmd, env=env, capture_output=True, text=True)
     wall = time.time() - t0

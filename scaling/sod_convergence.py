@@ -8,7 +8,6 @@ Writes scaling/results/sod_convergence.csv and .md (the README quotes the .md).
 import argparse
 import csv
 import math
-import os
 import re
 import subprocess
 import sys
@@ -20,9 +19,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from ipmpi.diagnostics.compare import conservation, l1_errors  # noqa: E402
 
-IPMPI = str(Path(sys.executable).parent / "ipmpi")
-ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-           OMPI_MCA_btl_vader_single_copy_mechanism="none", OMPI_MCA_rmaps_base_oversubscribe="1")
+from ipmpi.launch import command, mpi_env  # noqa: E402
+
+ENV = mpi_env()
 
 
 def run_sod(cells, ranks, out):
@@ -31,7 +30,7 @@ def run_sod(cells, ranks, out):
     args = ["sod", "--set", f"grid.h={h!r}", "--set", f"grid.hi=[1.0, {width!r}]",
             "--set", f"regions[0].hi=[0.5, {width!r}]", "--set", f"regions[1].hi=[1.0, {width!r}]",
             "--set", "run.snapshots=0", "--out", out, "--quiet"]
-    cmd = [IPMPI] + args if ranks == 1 else ["mpirun", "--oversubscribe", "-n", str(ranks), IPMPI] + args
+    cmd = command(args, ranks)
     t0 = time.time()
     proc = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
     wall = time.time() - t0

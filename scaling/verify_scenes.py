@@ -10,7 +10,6 @@ between 0.25 and 0.75 of the shock radius; vacuum front where the last 0.1% of
 the mass lies, against the same quantile of the exact profile.
 """
 import argparse
-import os
 import subprocess
 import sys
 import tempfile
@@ -22,9 +21,9 @@ sys.path.insert(0, str(ROOT))
 from ipmpi.diagnostics.compare import (conservation, l1_errors, noh_measures, read_snapshot,  # noqa: E402
                                        sedov_measures, vacuum_measures)
 
-IPMPI = str(Path(sys.executable).parent / "ipmpi")
-ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-           OMPI_MCA_btl_vader_single_copy_mechanism="none", OMPI_MCA_rmaps_base_oversubscribe="1")
+from ipmpi.launch import command, mpi_env  # noqa: E402
+
+ENV = mpi_env()
 SCENES = ["sod", "sedov_cylindrical", "sedov_spherical", "noh_planar", "noh_cylindrical", "noh_spherical",
           "vacuum_expansion"]
 
@@ -56,9 +55,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for scene in SCENES:
             out = f"{tmp}/{scene}.h5"
-            cmd = [IPMPI, scene, "--out", out, "--quiet"]
-            if a.ranks > 1:
-                cmd = ["mpirun", "--oversubscribe", "-n", str(a.ranks)] + cmd
+            cmd = command([scene, "--out", out, "--quiet"], a.ranks)
             t0 = time.time()
             proc = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
             wall = time.time() - t0

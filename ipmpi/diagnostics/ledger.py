@@ -2,11 +2,18 @@
 import numpy as np
 from numba import njit
 
-from ..particles import F_E, F_M, F_U, F_V
+from ..particles import F_E, F_M, F_RHO, F_U, F_V
 
 LEDGER_COLUMNS = ("step", "time", "dt", "particles", "mass", "momentum_z", "momentum_r",
                   "internal_energy", "kinetic_energy", "total_energy",
-                  "out_mass", "out_momentum_z", "out_momentum_r", "out_energy")
+                  "out_mass", "out_momentum_z", "out_momentum_r", "out_energy", "min_rho", "min_e")
+
+
+def minima(f, n):
+    """[smallest rho, smallest e] of the first n particles (inf on an empty rank)."""
+    if n == 0:
+        return np.array([np.inf, np.inf])
+    return np.array([f[F_RHO, :n].min(), f[F_E, :n].min()])
 
 
 @njit(cache=True)
@@ -31,8 +38,8 @@ class Ledger:
         self.rows = []
         self.out = np.zeros(4)   # cumulative mass, momentum z, r and energy that left
 
-    def record(self, step, time, dt, count, mass, mz, mr, ie, ke):
-        self.rows.append((step, time, dt, count, mass, mz, mr, ie, ke, ie + ke, *self.out))
+    def record(self, step, time, dt, count, mass, mz, mr, ie, ke, min_rho, min_e):
+        self.rows.append((step, time, dt, count, mass, mz, mr, ie, ke, ie + ke, *self.out, min_rho, min_e))
 
     def table(self):
         a = np.array(self.rows, dtype=np.float64).reshape(-1, len(LEDGER_COLUMNS))

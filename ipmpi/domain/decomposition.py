@@ -43,22 +43,32 @@ def split(n, parts):
 
 
 class Domain:
-    """This rank's rectangle of cells, its neighbours and its local node frame."""
+    """This rank's rectangle of cells, its neighbours and its local node frame.
 
-    def __init__(self, comm, setup):
+    The cuts (cell boundaries between ranks along z and r) start even; the
+    load balancer (balance.py) or a restart may move them with set_cuts."""
+
+    def __init__(self, comm, setup, cuts=None):
         self.world = comm
         self.size = comm.Get_size()
         self.rank = comm.Get_rank()
-        nz, nr = setup.nz, setup.nr
-        self.dims = choose_dims(setup.deck.grid.decomposition, self.size, nz, nr, setup.source)
+        self.nz, self.nr = setup.nz, setup.nr
+        self.dims = choose_dims(setup.deck.grid.decomposition, self.size, self.nz, self.nr, setup.source)
         self.cart = comm.Create_cart(list(self.dims), periods=[False, False], reorder=False)
         self.coords = tuple(self.cart.Get_coords(self.rank))
-        self.bz = split(nz, self.dims[0])
-        self.br = split(nr, self.dims[1])
-        cz, cr = self.coords
-        self.cells = np.array([self.bz[cz], self.bz[cz + 1], self.br[cr], self.br[cr + 1]], dtype=np.int64)
         self.zm, self.zp = self.cart.Shift(0, 1)
         self.rm, self.rp = self.cart.Shift(1, 1)
+        if cuts is None:
+            cuts = (split(self.nz, self.dims[0]), split(self.nr, self.dims[1]))
+        self.set_cuts(*cuts)
+
+    def set_cuts(self, bz, br):
+        """Own the cells bz[cz] .. bz[cz + 1] - 1 along z (and the same along r); rebuild the local frame."""
+        self.bz = np.asarray(bz, dtype=np.int64)
+        self.br = np.asarray(br, dtype=np.int64)
+        nz, nr = self.nz, self.nr
+        cz, cr = self.coords
+        self.cells = np.array([self.bz[cz], self.bz[cz + 1], self.br[cr], self.br[cr + 1]], dtype=np.int64)
         # global node index of local node 0, and the local node array shape
         self.oz = int(self.cells[0]) - G
         self.or_ = int(self.cells[2]) - G
@@ -76,6 +86,12 @@ class Domain:
             lo = b[c - 1] if c > 0 else 0
             hi = b[c + 2] if c + 2 < len(b) else n
             self.reach.append((int(lo), int(b[c]), int(b[c + 1]), int(hi)))
+
+    def owner_of_cells(self, iz, ir):
+        """Rank owning global cells (iz, ir) (arrays), by the current cuts."""
+        cz = np.clip(np.searchsorted(self.bz, iz, side="right") - 1, 0, self.dims[0] - 1)
+        cr = np.clip(np.searchsorted(self.br, ir, side="right") - 1, 0, self.dims[1] - 1)
+        return cz * self.dims[1] + cr   # Create_cart without reordering numbers ranks row-major
 
     def describe(self):
         kind = "slab" if 1 in self.dims else "block"

@@ -8,6 +8,7 @@ through the z neighbour.  A particle that jumped past a neighbour's cells
 import math
 
 import numpy as np
+from mpi4py import MPI
 from numba import njit
 
 from ..particles import F_R, F_Z, NF
@@ -90,8 +91,11 @@ def remove_marked(P, dest):
 
 
 def migrate(dom, P, setup, dest):
-    """Send every particle to the rank that owns its cell; returns the count of far jumps."""
+    """Send every particle to the rank that owns its cell.
+
+    Returns (count of far jumps, dest array, bytes this rank sent)."""
     n_far = 0
+    sent = 0
     inv_h = 1.0 / setup.h
     if dest.size < P.capacity:          # splitting may have grown the particle arrays
         dest = np.zeros(P.capacity, dtype=np.int8)
@@ -116,6 +120,7 @@ def migrate(dom, P, setup, dest):
             cnt = 0 if cnt is None else cnt
             recv = np.empty((NB, cnt))
             dom.cart.Sendrecv(np.ascontiguousarray(out[code]), dest=to, recvbuf=recv, source=frm)
+            sent += out[code].nbytes
             incoming.append(recv)
         total = P.n + sum(b.shape[1] for b in incoming)
         P.reserve(total)
@@ -124,4 +129,38 @@ def migrate(dom, P, setup, dest):
         for buf in incoming:
             if buf.shape[1]:
                 P.n = append(P.f, P.ids, P.mat, P.n, buf, buf.shape[1])
-    return n_far, dest
+    return n_far, dest, sent
+
+
+def redistribute(dom, P, setup):
+    """Send every particle to the rank owning its cell, wherever that is (restart on another
+    rank count, new cuts after load balancing).  Collective; one all-to-all exchange.
+
+    Afterwards each rank's particles are sorted by id, so the order does not
+    depend on where the particles came from.  Returns the bytes this rank sent."""
+    n = P.n
+    iz = np.clip(np.floor((P.f[F_Z, :n] - setup.lo[0]) / setup.h).astype(np.int64), 0, setup.nz - 1)
+    ir = np.clip(np.floor((P.f[F_R, :n] - setup.lo[1]) / setup.h).astype(np.int64), 0, setup.nr - 1)
+    to = dom.owner_of_cells(iz, ir)
+    order = np.argsort(to, kind="stable")
+    send = np.empty((n, NB))
+    send[:, :NF] = P.f[:, :n][:, order].T
+    send[:, NF] = P.ids[:n][order] >> 32
+    send[:, NF + 1] = P.ids[:n][order] & 0xFFFFFFFF
+    send[:, NF + 2] = P.mat[:n][order]
+    counts = np.bincount(to, minlength=dom.size).astype(np.int64)
+    recv_counts = np.empty_like(counts)
+    dom.world.Alltoall(counts, recv_counts)
+    total = int(recv_counts.sum())
+    recv = np.empty((total, NB))
+    sdispl = np.concatenate([[0], np.cumsum(counts)[:-1]]) * NB
+    rdispl = np.concatenate([[0], np.cumsum(recv_counts)[:-1]]) * NB
+    dom.world.Alltoallv([send, counts * NB, sdispl, MPI.DOUBLE], [recv, recv_counts * NB, rdispl, MPI.DOUBLE])
+    ids = (recv[:, NF].astype(np.int64) << 32) | recv[:, NF + 1].astype(np.int64)
+    keep = np.argsort(ids, kind="stable")
+    P.reserve(total)
+    P.n = total
+    P.f[:, :total] = recv[keep, :NF].T
+    P.ids[:total] = ids[keep]
+    P.mat[:total] = recv[keep, NF + 2].astype(np.int32)
+    return int((counts.sum() - counts[dom.rank]) * NB * 8)

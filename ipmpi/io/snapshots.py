@@ -7,22 +7,31 @@ collective (every rank calls them, also a rank with no particles); the raw
 data goes in independent writes of each rank's slice, which an empty rank
 simply skips (Dedalus' lesson: a collective write hangs with empty cores).
 """
+import os
+import signal
+
 import h5py
 import numpy as np
 
 from .. import __version__
 from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
 
+# tests set IPMPI_FAULT_KILL_SNAPSHOT=N to kill the process in the middle of writing snapshot N
+_KILL_AT = int(os.environ.get("IPMPI_FAULT_KILL_SNAPSHOT", "-1"))
+
 PARTICLE_FIELDS = (("mass", F_M), ("z", F_Z), ("r", F_R), ("u", F_U), ("v", F_V),
                    ("rho", F_RHO), ("e", F_E), ("q", F_Q))
 
 
 class OutputFile:
-    def __init__(self, dom, setup, path):
+    def __init__(self, dom, setup, path, resume=None):
         if not h5py.get_config().mpi:
             raise RuntimeError("h5py is not built against parallel HDF5 (h5py.get_config().mpi is false); "
                                "run 'make setup' to rebuild it")
         self.dom, self.setup, self.path = dom, setup, path
+        if resume is not None:
+            self._resume(resume)
+            return
         with self._open("w") as f:
             a = f.attrs
             a["ipmpi_version"] = __version__
@@ -40,11 +49,33 @@ class OutputFile:
             f.create_group("snapshots")
         self.count = 0
 
+    def _resume(self, count):
+        """Continue an output file after a restart: snapshots from index `count` on
+        (written after the restart point, or cut off) are dropped."""
+        if not os.path.isfile(self.path):
+            self.__init__(self.dom, self.setup, self.path)
+            self.count = count
+            return
+        with self._open("a") as f:
+            if "snapshots" not in f:
+                f.create_group("snapshots")
+            for name in sorted(f["snapshots"]):
+                if int(name) >= count or not f["snapshots"][name].attrs.get("complete", False):
+                    del f["snapshots"][name]
+            f.attrs["ranks"] = self.dom.size
+            f.attrs["decomposition"] = np.array(self.dom.dims)
+            f.attrs["restarts"] = int(f.attrs.get("restarts", 0)) + 1
+            f.attrs["status"] = "running"
+        self.count = count
+
     def _open(self, mode):
         return h5py.File(self.path, mode, driver="mpio", comm=self.dom.world)
 
-    def write_snapshot(self, time, step, P, p, nodes, cls, ledger):
+    def write_snapshot(self, time, step, P, p, nodes, cls, ledger, timings=None):
         dom, setup = self.dom, self.setup
+        if timings is not None:
+            timings.reduce()
+            rank_totals = timings.per_rank_totals()
         counts = dom.world.allgather(P.n)
         off = int(sum(counts[:dom.rank]))
         total = int(sum(counts))
@@ -54,13 +85,19 @@ class OutputFile:
             g.attrs["time"] = time
             g.attrs["step"] = step
             g.attrs["complete"] = False
+            g.attrs["rank_counts"] = np.array(counts, dtype=np.int64)   # a restart on the same ranks is bitwise
+            g.attrs["decomposition"] = np.array(dom.dims)
+            g.attrs["cuts_z"], g.attrs["cuts_r"] = dom.bz, dom.br
             part = g.create_group("particles")
             cols = [("id", P.ids[:n], np.int64), ("material", P.mat[:n], np.int32), ("p", p[:n], np.float64)]
             cols += [(name, P.f[row, :n], np.float64) for name, row in PARTICLE_FIELDS]
-            for name, data, dtype in cols:
+            for k, (name, data, dtype) in enumerate(cols):
                 ds = part.create_dataset(name, shape=(total,), dtype=dtype)
                 if n:
                     ds[off:off + n] = data
+                if k == 4 and self.count == _KILL_AT:
+                    f.flush()
+                    os.kill(os.getpid(), signal.SIGKILL)   # fault injection for the tests: die mid-snapshot
             grid = g.create_group("grid")
             z0, z1 = dom.own_z
             r0, r1 = dom.own_r
@@ -71,18 +108,53 @@ class OutputFile:
                 ds = grid.create_dataset(name, shape=shape, dtype=dtype)
                 ds[gz:gz + (z1 - z0), gr:gr + (r1 - r0)] = np.ascontiguousarray(data[z0:z1, r0:r1])
             self._write_ledger(f, ledger)
+            if timings is not None:
+                self._write_timings(f, timings, rank_totals)
             g.attrs["complete"] = True
         self.count += 1
 
     def _write_ledger(self, f, ledger):
+        """The whole ledger so far, written beside the old one and then moved over it."""
         table = ledger.table()
-        if "ledger" in f:
-            del f["ledger"]
-        grp = f.create_group("ledger")
+        if "ledger.new" in f:
+            del f["ledger.new"]
+        grp = f.create_group("ledger.new")
         for name, col in table.items():
             ds = grp.create_dataset(name, shape=col.shape, dtype=np.int64 if name in ("step", "particles") else np.float64)
             if self.dom.rank == 0 and col.size:
                 ds[:] = col
+        if "ledger" in f:
+            del f["ledger"]
+        f.move("ledger.new", "ledger")
+
+    def _write_timings(self, f, timings, rank_totals):
+        from ..diagnostics.timings import C_HALO_B, C_MIG_B, C_PART, NS, STAGES
+        if "timings" in f:
+            del f["timings"]
+        grp = f.create_group("timings")
+        grp.attrs["stages"] = np.array(STAGES, dtype=h5py.string_dtype())
+        grp.attrs["description"] = ("per step: seconds per stage (max and mean over ranks), bytes sent per rank "
+                                    "(halo, migration; max and mean), particles per rank (max and mean); "
+                                    "rank_seconds: each rank's total per stage over the run")
+        n = timings.h_count
+        shapes = {"step": ((n,), np.int64), "seconds_max": ((n, NS), np.float64), "seconds_mean": ((n, NS), np.float64),
+                  "halo_bytes_max": ((n,), np.float64), "halo_bytes_mean": ((n,), np.float64),
+                  "migration_bytes_max": ((n,), np.float64), "migration_bytes_mean": ((n,), np.float64),
+                  "particles_max": ((n,), np.float64), "particles_mean": ((n,), np.float64)}
+        ds = {k: grp.create_dataset(k, shape=sh, dtype=dt) for k, (sh, dt) in shapes.items()}
+        tot = grp.create_dataset("rank_seconds", shape=(self.dom.size, NS), dtype=np.float64)
+        tb = grp.create_dataset("rank_bytes", shape=(self.dom.size, 2), dtype=np.float64)
+        if self.dom.rank == 0:
+            tot[:] = rank_totals[:, :NS]
+            tb[:] = rank_totals[:, [C_HALO_B, C_MIG_B]]
+            if n:
+                steps, mx, mean = timings.history()
+                ds["step"][:] = steps
+                ds["seconds_max"][:] = mx[:, :NS]
+                ds["seconds_mean"][:] = mean[:, :NS]
+                for name, col in (("halo_bytes", C_HALO_B), ("migration_bytes", C_MIG_B), ("particles", C_PART)):
+                    ds[name + "_max"][:] = mx[:, col]
+                    ds[name + "_mean"][:] = mean[:, col]
 
     def finish(self, status, message=""):
         with self._open("a") as f:

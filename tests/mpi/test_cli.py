@@ -97,15 +97,17 @@ def test_plot_writes_a_picture(tmp_path, warm_cache):
     assert (tmp_path / "sod.xdmf").exists()
 
 
-def test_walltime_stops_cleanly_with_a_final_snapshot(tmp_path, warm_cache):
+def test_walltime_stops_cleanly_with_a_checkpoint(tmp_path, warm_cache):
     """--walltime 00:00:01 is within the 5 s safety margin: every rank stops at the first step."""
     out = tmp_path / "wall.h5"
     proc = run_ipmpi(["sod", "--walltime", "00:00:01", "--out", out], ranks=2)
     assert proc.returncode == 0, proc.stderr
-    assert "--walltime reached" in proc.stderr
+    assert "--walltime reached" in proc.stderr and "resume with: ipmpi sod" in proc.stderr
     with h5py.File(out, "r") as f:
         assert f.attrs["status"] == "stopped"
-        last = f["snapshots"][sorted(f["snapshots"])[-1]]
-        assert last.attrs["complete"] and last.attrs["time"] < 0.2
+    chk = sorted(tmp_path.glob("wall.chk*.h5"))
+    assert len(chk) == 1
+    with h5py.File(chk[0], "r") as f:
+        assert f.attrs["complete"] and 0 < f.attrs["time"] < 0.2
     bad = run_ipmpi(["sod", "--walltime", "soon", "--out", tmp_path / "x.h5"])
     assert bad.returncode == 2 and "HH:MM:SS" in bad.stderr and not (tmp_path / "x.h5").exists()

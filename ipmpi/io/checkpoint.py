@@ -1,0 +1,240 @@
+"""Checkpoints and restart states (issue 4; CONTRACT.md --restart).
+
+A checkpoint is its own HDF5 file beside the output, ``<output stem>.chk<step>.h5``,
+written collectively into ``<name>.part`` and renamed only when complete, so a
+job that dies while writing one leaves every earlier checkpoint whole.  It
+holds the full particle state (every float field bit for bit, ids, materials),
+the step, time, cuts of the decomposition and each rank's particle count (so
+a restart on the same ranks continues bitwise), the ledger so far, the timing
+history, the resolved deck, and the output file's snapshot count.
+
+A restart may also start from the last complete snapshot of an output file:
+a snapshot holds every particle field of the gas state too.
+"""
+import os
+import re
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .. import __version__
+from ..deck import DeckError
+from ..diagnostics.ledger import LEDGER_COLUMNS
+from ..particles import NF
+from .snapshots import PARTICLE_FIELDS
+
+KIND = "ipmpi-checkpoint"
+
+
+def checkpoint_path(output, step):
+    stem = str(output)[:-3] if str(output).endswith(".h5") else str(output)
+    return f"{stem}.chk{step:09d}.h5"
+
+
+def list_checkpoints(output):
+    """Complete checkpoints of an output file, oldest first."""
+    stem = Path(str(output)[:-3] if str(output).endswith(".h5") else str(output))
+    pat = re.compile(re.escape(stem.name) + r"\.chk(\d{9})\.h5$")
+    found = []
+    if stem.parent.is_dir():
+        for p in stem.parent.iterdir():
+            m = pat.match(p.name)
+            if m:
+                found.append((int(m.group(1)), p))
+    return [p for _, p in sorted(found)]
+
+
+def write_checkpoint(sim, out_count, keep):
+    """Collective: write a checkpoint of the simulation's state; returns its path."""
+    dom, setup, P = sim.dom, sim.setup, sim.P
+    comm = dom.world
+    counts = np.array(comm.allgather(P.n), dtype=np.int64)
+    off = int(counts[:dom.rank].sum())
+    total = int(counts.sum())
+    n = P.n
+    path = checkpoint_path(setup.output, sim.step_count)
+    part = path + ".part"
+    sim.timings.reduce()
+    with h5py.File(part, "w", driver="mpio", comm=comm) as f:
+        a = f.attrs
+        a["kind"] = KIND
+        a["ipmpi_version"] = __version__
+        a["deck"] = setup.to_toml()
+        a["source"] = setup.source
+        a["output"] = str(setup.output)
+        a["geometry"] = "axisymmetric" if setup.axi else "planar"
+        a["lo"], a["hi"], a["h"] = np.array(setup.lo), np.array(setup.hi), setup.h
+        a["materials"] = np.array(setup.material_names, dtype=h5py.string_dtype())
+        a["step"], a["time"] = sim.step_count, sim.t
+        a["ranks"], a["decomposition"] = dom.size, np.array(dom.dims)
+        a["cuts_z"], a["cuts_r"] = dom.bz, dom.br
+        a["rank_counts"] = counts
+        a["snapshot_count"] = out_count
+        a["n_far"] = int(comm.allreduce(sim.n_far))
+        a["complete"] = False
+        ds = f.create_dataset("f", shape=(NF, total), dtype=np.float64)
+        di = f.create_dataset("id", shape=(total,), dtype=np.int64)
+        dm = f.create_dataset("material", shape=(total,), dtype=np.int32)
+        if n:
+            ds[:, off:off + n] = P.f[:, :n]
+            di[off:off + n] = P.ids[:n]
+            dm[off:off + n] = P.mat[:n]
+        _write_table(f, "ledger", sim.ledger.table(), dom.rank == 0)
+        g = f.create_group("timing_history")
+        _write_history(g, sim.timings, dom.rank == 0)
+        a["complete"] = True
+    comm.Barrier()
+    if dom.rank == 0:
+        os.replace(part, path)
+        for old in list_checkpoints(setup.output)[:-keep]:
+            try:
+                old.unlink()
+            except OSError:
+                pass
+    comm.Barrier()
+    return path
+
+
+def _write_table(f, name, table, writer):
+    grp = f.create_group(name)
+    for col, data in table.items():
+        ds = grp.create_dataset(col, shape=data.shape, dtype=np.float64)
+        if writer and data.size:
+            ds[:] = data
+
+
+def _write_history(g, T, writer):
+    from ..diagnostics.timings import ROW
+    n = T.h_count
+    ds_s = g.create_dataset("step", shape=(n,), dtype=np.int64)
+    ds_m = g.create_dataset("max", shape=(n, ROW), dtype=np.float64)
+    ds_a = g.create_dataset("mean", shape=(n, ROW), dtype=np.float64)
+    if writer and n:
+        steps, mx, mean = T.history()
+        ds_s[:], ds_m[:], ds_a[:] = steps, mx, mean
+
+
+class RestartState:
+    """What a rank needs to continue a run: its particles (or an even share to be
+    redistributed), the clock, the ledger and the cuts."""
+
+
+def read_state(path, comm, setup, size_dims):
+    """Collective: read a checkpoint, or the last complete snapshot of an output file.
+
+    size_dims: (ranks, dims) of the job that will continue.  Raises DeckError
+    (exit 2) for a file that is missing, not ipmpi's, or made with another grid."""
+    path = str(path)
+    if not os.path.isfile(path):
+        raise DeckError(path, None, "--restart: no such file")
+    try:
+        f = h5py.File(path, "r", driver="mpio", comm=comm)
+    except OSError as exc:
+        raise DeckError(path, None, f"--restart: not a readable HDF5 file ({exc})")
+    with f:
+        st = RestartState()
+        a = f.attrs
+        if a.get("kind", "") == KIND:
+            if not a.get("complete", False):
+                raise DeckError(path, None, "--restart: this checkpoint was not completely written")
+            _check_grid(path, a, setup)
+            st.source = "checkpoint"
+            st.step, st.time = int(a["step"]), float(a["time"])
+            st.snapshot_count = int(a["snapshot_count"])
+            st.n_far = int(a["n_far"])
+            counts, cuts, dims = a["rank_counts"], (a["cuts_z"], a["cuts_r"]), tuple(a["decomposition"])
+            fields = f["f"]
+            ids, mat = f["id"], f["material"]
+            ledger = {k: f["ledger"][k][:] for k in f["ledger"]}
+            hist = f["timing_history"]
+            st.history = (hist["step"][:], hist["max"][:], hist["mean"][:])
+            rows = None
+        elif "snapshots" in f and "ipmpi_version" in a:
+            _check_grid(path, a, setup)
+            names = [k for k in sorted(f["snapshots"]) if f["snapshots"][k].attrs.get("complete", False)]
+            if not names:
+                raise DeckError(path, None, "--restart: the output file holds no complete snapshot")
+            g = f["snapshots"][names[-1]]
+            st.source = f"snapshot {names[-1]}"
+            st.step, st.time = int(g.attrs["step"]), float(g.attrs["time"])
+            st.snapshot_count = int(names[-1]) + 1
+            st.n_far = 0
+            counts = g.attrs.get("rank_counts")
+            cuts = (g.attrs.get("cuts_z"), g.attrs.get("cuts_r"))
+            dims = tuple(g.attrs["decomposition"]) if "decomposition" in g.attrs else None
+            part = g["particles"]
+            fields, ids, mat = None, part["id"], part["material"]
+            rows = [part[name] for name, _ in PARTICLE_FIELDS]
+            rows_index = [row for _, row in PARTICLE_FIELDS]
+            led = f["ledger"] if "ledger" in f else None
+            if led is None:
+                raise DeckError(path, None, "--restart: the output file has no ledger (it was cut off while writing)")
+            ledger = {k: led[k][:] for k in led}
+            keep = ledger["step"] <= st.step
+            ledger = {k: v[keep] for k, v in ledger.items()}
+            st.history = _history_from_output(f["timings"], st.step) if "timings" in f else None
+        else:
+            raise DeckError(path, None, "--restart: neither an ipmpi checkpoint nor an ipmpi output file")
+        total = int(ids.shape[0])
+        ranks, want_dims = size_dims
+        st.same_layout = (counts is not None and len(counts) == ranks and dims is not None
+                          and tuple(int(x) for x in dims) == tuple(want_dims) and cuts[0] is not None)
+        rank = comm.Get_rank()
+        if st.same_layout:
+            counts = np.asarray(counts, dtype=np.int64)
+            lo, n = int(counts[:rank].sum()), int(counts[rank])
+            st.cuts = (np.asarray(cuts[0], dtype=np.int64), np.asarray(cuts[1], dtype=np.int64))
+        else:
+            lo, hi = total * rank // ranks, total * (rank + 1) // ranks
+            n = hi - lo
+            st.cuts = None
+        st.f = np.zeros((NF, n))
+        if n:
+            if fields is not None:
+                st.f[:, :] = fields[:, lo:lo + n]
+            else:
+                for src, row in zip(rows, rows_index):
+                    st.f[row] = src[lo:lo + n]
+            st.ids = ids[lo:lo + n].astype(np.int64)
+            st.mat = mat[lo:lo + n].astype(np.int32)
+        else:
+            st.ids = np.zeros(0, dtype=np.int64)
+            st.mat = np.zeros(0, dtype=np.int32)
+        st.ledger_rows = [tuple(float(ledger[c][k]) for c in LEDGER_COLUMNS) for k in range(len(ledger["step"]))] \
+            if all(c in ledger for c in LEDGER_COLUMNS) else _old_ledger(ledger)
+        st.path = path
+    return st
+
+
+def _old_ledger(ledger):
+    n = len(ledger["step"])
+    return [tuple(float(ledger[c][k]) if c in ledger else np.nan for c in LEDGER_COLUMNS) for k in range(n)]
+
+
+def _history_from_output(t, step):
+    from ..diagnostics.timings import C_HALO_B, C_MIG_B, C_PART, NS, ROW
+    keep = t["step"][:] <= step
+    n = int(keep.sum())
+    mx = np.zeros((n, ROW))
+    mean = np.zeros((n, ROW))
+    mx[:, :NS] = t["seconds_max"][:][keep]
+    mean[:, :NS] = t["seconds_mean"][:][keep]
+    for name, col in (("halo_bytes", C_HALO_B), ("migration_bytes", C_MIG_B), ("particles", C_PART)):
+        mx[:, col] = t[name + "_max"][:][keep]
+        mean[:, col] = t[name + "_mean"][:][keep]
+    return t["step"][:][keep], mx, mean
+
+
+def _check_grid(path, a, setup):
+    geo = "axisymmetric" if setup.axi else "planar"
+    have = (str(a["geometry"]), tuple(float(x) for x in a["lo"]), tuple(float(x) for x in a["hi"]), float(a["h"]))
+    want = (geo, tuple(setup.lo), tuple(setup.hi), float(setup.h))
+    if have != want:
+        raise DeckError(path, "grid", f"--restart: the file was made on grid {have[0]} lo {list(have[1])} hi "
+                        f"{list(have[2])} h {have[3]}, but the deck has {want[0]} lo {list(want[1])} hi "
+                        f"{list(want[2])} h {want[3]} (a restart continues on the same grid)")
+    mats = [m.decode() if isinstance(m, bytes) else str(m) for m in a["materials"]]
+    if mats != list(setup.material_names):
+        raise DeckError(path, "materials", f"--restart: the file has materials {mats}, the deck "
+                        f"{list(setup.material_names)} (same names, same order)")
