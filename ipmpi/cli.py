@@ -2,6 +2,7 @@
 
     ipmpi DECK_OR_SCENE [--out FILE] [--set SECTION.KEY=VALUE ...] [--check] [--restart FILE] [--walltime HH:MM:SS]
     ipmpi scenes
+    ipmpi warm          (compile the kernels into numba's cache; batch scripts run it before the ranks start)
     ipmpi plot FILE [--field rho] [--snapshot -1] [-o out.png]
 
 Exit status: 0 done (also: stopped by --walltime, SIGTERM or SIGUSR1 after writing a
@@ -34,7 +35,8 @@ class _Parser(argparse.ArgumentParser):
 
 def _parser():
     p = _Parser(prog="ipmpi", description="Individual Particles method for 2D compressible flow, on MPI.",
-                epilog="Other commands: 'ipmpi scenes' lists the embedded scenes; 'ipmpi plot FILE' draws a snapshot.")
+                epilog="Other commands: 'ipmpi scenes' lists the embedded scenes; 'ipmpi plot FILE' draws a snapshot; "
+                       "'ipmpi warm' fills numba's cache.")
     p.add_argument("deck", metavar="DECK_OR_SCENE", help="a TOML deck or the name of an embedded scene")
     p.add_argument("--out", metavar="FILE", help="HDF5 output file (default: run.output, or <deck>.h5)")
     p.add_argument("--set", metavar="SECTION.KEY=VALUE", action="append", default=[],
@@ -66,6 +68,14 @@ def main(argv=None):
     if argv and argv[0] == "plot":
         from .plot import main_plot
         return main_plot(argv[1:])
+    if argv and argv[0] == "warm":
+        # fill numba's cache once, before a batch job starts many ranks at once
+        t0 = time.time()
+        from .warmup import warm
+        warm()
+        print(f"ipmpi: numba cache warm ({time.time() - t0:.1f} s; NUMBA_CACHE_DIR="
+              f"{os.environ.get('NUMBA_CACHE_DIR', 'beside the package')})", file=sys.stderr)
+        return EXIT_OK
     if argv and argv[0] == "scenes":
         from .deck import scene_description, scene_names
         for name in scene_names():

@@ -4,8 +4,9 @@ step/, the MPI in domain/ and io/."""
 import numpy as np
 
 from .diagnostics.ledger import Ledger, minima, totals
-from .diagnostics.timings import (C_HALO_B, C_MIG_B, S_HALO, S_MIGRATE, S_NODES, S_P2G, S_RED, S_UPDATE,
-                                  Timings)
+from .diagnostics.timings import (C_HALO_B, C_MIG_B, S_BALANCE, S_HALO, S_MIGRATE, S_NODES, S_P2G, S_RED,
+                                  S_UPDATE, Timings)
+from .domain.balance import balanced_cuts, imbalance, predicted_counts
 from .domain.decomposition import Domain
 from .domain.halo import forward_exchange, reverse_exchange
 from .domain.migrate import migrate, redistribute, remove_marked
@@ -164,8 +165,33 @@ class Simulation:
         self.ledger.record(self.step_count, self.t, dt, self.n_global, sums[L_MASS], sums[L_MZ], sums[L_MR],
                            sums[L_IE], sums[L_KE], low[0], low[1])
         T.lap(S_RED)
-        T.end_step(self.step_count, P.n)
+        self.rebalance()
+        T.lap(S_BALANCE)
+        T.end_step(self.step_count, self.P.n)
         return dt
+
+    def rebalance(self, force=False):
+        """Move the cuts when max/mean particles per rank exceeds grid.balance_factor
+        (checked every grid.balance_every steps; domain/balance.py)."""
+        g, dom, P, s = self.setup.deck.grid, self.dom, self.P, self.setup
+        if dom.size == 1 or (not force and (g.balance_every == 0 or self.step_count % g.balance_every)):
+            return False
+        ratio, _ = imbalance(dom, P.n)
+        if ratio <= g.balance_factor and not force:
+            return False
+        bz, br = balanced_cuts(dom, P, s)
+        if np.array_equal(bz, dom.bz) and np.array_equal(br, dom.br):
+            return False
+        pred = predicted_counts(dom, P, s, bz, br)
+        new = pred.max() / max(pred.mean(), 1e-300)
+        if new >= 0.98 * ratio:
+            return False                     # not worth the exchange
+        dom.set_cuts(bz, br)
+        self._allocate_grid()
+        nbytes = redistribute(dom, P, s)
+        self.timings.bytes(C_MIG_B, nbytes)
+        self.timings.rebalances.append((self.step_count, self.t, ratio, new))
+        return True
 
     def _describe(self, f, k):
         P = self.P

@@ -30,6 +30,7 @@ class Timings:
         # rank 0's reduced history: step, max row, mean row
         self.h_step, self.h_max, self.h_mean = [], [], []
         self.h_count = 0                  # history length, known on every rank
+        self.rebalances = []              # (step, time, max/mean before, after), the same on every rank
         self._t = time.perf_counter()
 
     def start(self):

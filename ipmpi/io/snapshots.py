@@ -142,6 +142,11 @@ class OutputFile:
                   "migration_bytes_max": ((n,), np.float64), "migration_bytes_mean": ((n,), np.float64),
                   "particles_max": ((n,), np.float64), "particles_mean": ((n,), np.float64)}
         ds = {k: grp.create_dataset(k, shape=sh, dtype=dt) for k, (sh, dt) in shapes.items()}
+        reb = grp.create_dataset("rebalance", shape=(len(timings.rebalances), 4), dtype=np.float64)
+        reb.attrs["columns"] = np.array(["step", "time", "imbalance_before", "imbalance_after"],
+                                        dtype=h5py.string_dtype())
+        if self.dom.rank == 0 and timings.rebalances:
+            reb[:] = np.array(timings.rebalances)
         tot = grp.create_dataset("rank_seconds", shape=(self.dom.size, NS), dtype=np.float64)
         tb = grp.create_dataset("rank_bytes", shape=(self.dom.size, 2), dtype=np.float64)
         if self.dom.rank == 0:

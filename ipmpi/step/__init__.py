@@ -5,7 +5,7 @@ same along r) for a rank owning cells ``cz0 .. cz1 - 1``: ``G`` ghost nodes
 beyond the owned ones, enough for the classification and the stencils of
 every node the rank's particles touch.
 """
-G = 3  # ghost width: the new-velocity divergence reaches 3 nodes (pt, classes, masks)
+G = 4  # ghost width: footprint reach (2) + classes (1) + stencil (1); 3 let a 3-rank Noh run drift by 1e-6
 
 # node classes (seed Fig. 3.3)
 VACUUM, INTERIOR, CONTACT, FREE = 0, 1, 2, 3

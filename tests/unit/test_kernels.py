@@ -8,7 +8,7 @@ from ipmpi.domain.decomposition import choose_dims, split
 from ipmpi.materials.eos import EOS_IDEAL_GAS, EOS_STIFFENED_GAS, internal_energy, pressure_sound
 from ipmpi.particles import F_E, F_M, F_R, F_RHO, F_U, F_V, F_Z
 from ipmpi.simulation import Simulation
-from ipmpi.step import FREE, INTERIOR, VACUUM
+from ipmpi.step import FREE, INTERIOR, VACUUM, G
 from ipmpi.step.split import count_splits, split_particles
 
 
@@ -40,7 +40,7 @@ def test_uniform_gas_at_rest_stays_at_rest_and_nodes_are_classified():
     sim.grid_stage()
     cls = sim.cls
     # gas fills z < 0.5: interior nodes inside, free nodes on the surface, vacuum beyond
-    i_in, i_surf, i_out = 3 + 20, 3 + 50, 3 + 60
+    i_in, i_surf, i_out = G + 20, G + 50, G + 60
     assert cls[i_in, 4] == INTERIOR and cls[i_surf, 4] == FREE and cls[i_out, 4] == VACUUM
     f0 = sim.P.f[:, :sim.P.n].copy()
     sim.advance(1.0)
