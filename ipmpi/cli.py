@@ -93,7 +93,7 @@ def main(argv=None):
     from .deck import DeckError, load_deck
     try:
         args = _parser().parse_args(argv)
-        wall = _walltime(args.walltime) if args.walltime else None
+        wall = _walltime(args.walltime) if args.walltime else _slurm_time_left()
         setup = load_deck(args.deck, args.set, args.out)
         out_dir = Path(setup.output).resolve().parent
         if not out_dir.is_dir():
@@ -193,16 +193,16 @@ def run(sim, wall=None, quiet=False, say=print, state=None, argv=None):
 
     def timed_io(write):
         t0 = time.time()
-        held = sim.timings.now.copy()    # the snapshot's grid stage is I/O time, not step time
         result = write()
-        sim.timings.now[:] = held
         io_time[0] += time.time() - t0
         sim.timings.add(S_IO, time.time() - t0)
         return result
 
     def snapshot():
         def write():
+            held = sim.timings.now.copy()
             sim.grid_stage()
+            sim.timings.now[:] = held       # the grid stage of a snapshot counts as I/O, not as a step
             out.write_snapshot(sim.t, sim.step_count, sim.P, sim.pressures(), sim.nodes, sim.cls, sim.ledger,
                                sim.timings)
             if dom.rank == 0:
@@ -282,6 +282,16 @@ def run(sim, wall=None, quiet=False, say=print, state=None, argv=None):
     if summary:
         say(f"ipmpi: {summary}")
     return EXIT_OK
+
+
+def _slurm_time_left():
+    """Seconds to the end of the SLURM job (SLURM_JOB_END_TIME), when ipmpi runs inside one."""
+    end = os.environ.get("SLURM_JOB_END_TIME", "")
+    try:
+        left = float(end) - time.time()
+    except ValueError:
+        return None
+    return left if left > 0 else None
 
 
 def _resume_command(argv, output, path):

@@ -9,9 +9,13 @@ the quadratic viscosity B2, the CFL number, and particles per cell (1x1, 2x2,
 3x3).  The problems and their measures:
 
 * Sod, 400 cells (t = 0.2): L1(rho) against the exact Riemann solution;
-* Sedov cylindrical, h = 0.02 (t = 1): shock-radius error and L1(rho);
-* Noh cylindrical, h = 0.02 (t = 0.6): post-shock density error (between 0.25
-  and 0.75 of the shock radius) and L1(rho).
+* Sedov cylindrical, the scene's h = 0.01 (t = 1): shock-radius error and L1(rho);
+* Noh cylindrical, the scene's h = 0.01 (t = 0.6): post-shock density error
+  (between 0.25 and 0.75 of the shock radius) and L1(rho).
+
+(At h = 0.02 the Sedov radius error of the defaults happens to be 0.4%, at
+h = 0.01 it is 3%: single coarse runs mislead, so the study uses the scenes'
+resolutions.)
 
 Every run also reports its total-energy drift, its step count and its wall time.
 Writes scaling/results/tuning.csv and scaling/results/tuning.md.
@@ -33,8 +37,8 @@ DEFAULTS = Numerics()
 PROBLEMS = {
     # name: (base arguments, the region(s) whose ppc the ppc study sets)
     "sod": (["sod", "--set", "grid.h=0.0025"], [0, 1]),
-    "sedov": (["sedov_cylindrical", "--set", "grid.h=0.02", "--set", "regions[1].hi=[0.04, 0.04]"], [0, 1]),
-    "noh": (["noh_cylindrical", "--set", "grid.h=0.02"], [0]),
+    "sedov": (["sedov_cylindrical"], [0, 1]),
+    "noh": (["noh_cylindrical"], [0]),
 }
 
 STUDIES = [
@@ -108,7 +112,7 @@ def main():
              f"`python scaling/tuning.py --ranks {a.ranks}`: one parameter varied at a time around the defaults "
              f"(cfl {DEFAULTS.cfl}, viscosity B {DEFAULTS.viscosity}, viscosity2 B2 {DEFAULTS.viscosity2}, "
              f"smooth_every {DEFAULTS.smooth_every}; ppc as in each scene). Sod at 400 cells, Sedov and Noh "
-             "cylindrical at h = 0.02. Wall times on a shared 2-core machine (noisy). "
+             "cylindrical at h = 0.01 (120 x 120 and 100 x 100 cells). Wall times on a shared 2-core machine (noisy). "
              "The default of each parameter is in bold.", ""]
     defaults = {"smooth_every": str(DEFAULTS.smooth_every), "viscosity": str(DEFAULTS.viscosity),
                 "viscosity2": str(DEFAULTS.viscosity2), "cfl": str(DEFAULTS.cfl), "ppc": None}
