@@ -13,11 +13,21 @@ runs a fixed number of steps on 1 and 2 ranks.  Reported:
 - resident memory per particle (peak RSS of the whole process / particles, and
   the marginal figure from two problem sizes, which leaves out the fixed
   Python + numba + MPI footprint),
-- numba compile time (cold cache) and start-up time with a warm cache.
+- numba compile time (cold cache) and start-up time with a warm cache,
+- snapshot writing (parallel HDF5, one file written collectively by all
+  ranks) on 1 and 2 ranks: the same deck with t_end set to the time the
+  benchmark run reached, so it writes 4 snapshots in the run besides those at
+  t = 0 and the end.  Reported: seconds per snapshot (median of the in-run
+  snapshots, each the slowest rank's time from the output's /timings; the
+  first snapshot, which also creates the file, separately) and the bandwidth
+  = bytes of particle and grid data in one snapshot / seconds per snapshot.
+  A snapshot's time includes the grid stage that computes its node fields and
+  the XDMF rewrite, so the bandwidth is an effective, end-to-end figure.
 Timings inform; no test depends on them.
 """
 import argparse
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -31,6 +41,7 @@ from ipmpi.launch import command, mpi_env  # noqa: E402
 
 ENV = mpi_env()
 RATE = re.compile(r"\(([0-9.e+]+) particle-steps/s per rank in the steps, ([0-9.]+) s writing")
+T_REACHED = re.compile(r"steps to t = (\S+) in")
 
 
 def deck_args(n_particles, steps, out):
@@ -54,7 +65,36 @@ def run(args, ranks, env=ENV):
         sys.exit(f"benchmark run failed: {' '.join(cmd)}\n{proc.stderr[-2000:]}")
     m = RATE.search(proc.stderr)
     rss = int(re.search(r"RSS_KIB (\d+)", proc.stderr).group(1))
-    return {"rate_per_rank": float(m.group(1)), "io_seconds": float(m.group(2)), "wall": wall, "rss_kib": rss}
+    t = T_REACHED.search(proc.stderr)
+    return {"rate_per_rank": float(m.group(1)), "io_seconds": float(m.group(2)), "wall": wall, "rss_kib": rss,
+            "t_reached": float(t.group(1)) if t else None}
+
+
+def snapshot_io(path):
+    """(bytes of particle and grid data in one snapshot, [seconds of each snapshot written before the last])
+    from an output file: the write time of snapshot k is charged to the step after it in /timings (max over ranks)."""
+    import h5py
+    import numpy as np
+    with h5py.File(path, "r") as f:
+        last = f["snapshots"][sorted(f["snapshots"])[-1]]
+        nbytes = sum(d.nbytes for g in ("particles", "grid") for d in last[g].values())
+        t = f["timings"]
+        stages = [x.decode() if isinstance(x, bytes) else str(x) for x in t.attrs["stages"]]
+        io = t["seconds_max"][()][:, stages.index("io")]
+    return int(nbytes), [float(x) for x in io[np.nonzero(io)]]
+
+
+def io_figures(args, t_end, ranks, out_path):
+    """Snapshot write time and bandwidth: the benchmark deck run to t_end with 4 snapshots in the run
+    (a later --set overrides an earlier one)."""
+    io_args = args + ["--set", f"run.t_end={t_end!r}", "--set", "run.snapshots=4",
+                      "--set", f"run.max_steps={10 ** 9}"]
+    r = run(io_args, ranks)
+    nbytes, times = snapshot_io(out_path)
+    first, rest = times[0], sorted(times[1:])
+    per = rest[len(rest) // 2] if rest else first
+    return {"bytes": nbytes, "seconds": per, "seconds_first": first, "samples": len(rest),
+            "bandwidth": nbytes / per, "bandwidth_first": nbytes / first, "io_total": r["io_seconds"]}
 
 
 def main():
@@ -65,6 +105,7 @@ def main():
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="ipmpi-bench-"))
     out = {}
+    load_start = os.getloadavg()[0]
     # numba compile time: a cold cache in a fresh directory, the smallest run
     cold_env = dict(ENV, NUMBA_CACHE_DIR=str(tmp / "numba-cold"))
     small, _ = deck_args(400, 2, str(tmp / "small.h5"))
@@ -86,11 +127,22 @@ def main():
     out["rate_2ranks_per_core"] = r2["rate_per_rank"]
     out["efficiency_1_to_2"] = r2["rate_per_rank"] / r1["rate_per_rank"]
     out["snapshot_seconds_1rank"] = r1["io_seconds"]
+    # snapshot writing (parallel I/O): separate runs, so the figures above are measured as before
+    for ranks in (1, 2):
+        f = io_figures(args, r1["t_reached"], ranks, tmp / "bench.h5")
+        out["snapshot_bytes"] = f["bytes"]
+        out[f"snapshot_write_seconds_{ranks}rank"] = f["seconds"]
+        out[f"snapshot_first_write_seconds_{ranks}rank"] = f["seconds_first"]
+        out[f"snapshot_bandwidth_MBps_{ranks}rank"] = f["bandwidth"] / 1e6
+        out[f"snapshot_first_bandwidth_MBps_{ranks}rank"] = f["bandwidth_first"] / 1e6
+        out["snapshot_samples"] = f["samples"]
     half_args, n_half = deck_args(a.particles // 4, a.steps // 10 or 1, str(tmp / "quarter.h5"))
     rq = run(half_args, 1)
     out["rss_bytes_per_particle_total"] = r1["rss_kib"] * 1024 / n
     out["rss_bytes_per_particle_marginal"] = (r1["rss_kib"] - rq["rss_kib"]) * 1024 / (n - n_half)
     shutil.rmtree(tmp, ignore_errors=True)
+    out["load_average_start"], out["load_average_end"] = load_start, os.getloadavg()[0]
+    out["cores"] = os.cpu_count()
     print(f"particles                          {n}  (Sedov, cylindrical, 1 particle per cell, {a.steps} steps)")
     print(f"particle-steps/s per core, 1 rank  {out['rate_1rank_per_core']:.3e}")
     print(f"particle-steps/s per core, 2 ranks {out['rate_2ranks_per_core']:.3e}")
@@ -99,6 +151,17 @@ def main():
           f"{out['rss_bytes_per_particle_total']:.0f} B with the fixed Python/numba/MPI footprint")
     print(f"numba compile time (cold cache)    {out['compile_seconds']:.1f} s")
     print(f"start-up with a warm cache         {out['startup_warm_seconds']:.1f} s (whole run of a 400-particle deck)")
+    print(f"snapshot size                      {out['snapshot_bytes'] / 1e6:.1f} MB of particle and grid data "
+          f"(one HDF5 file, written collectively)")
+    for ranks in (1, 2):
+        print(f"snapshot write, {ranks} rank{'s' if ranks > 1 else ' '}             "
+              f"{out[f'snapshot_write_seconds_{ranks}rank']:.3f} s = {out[f'snapshot_bandwidth_MBps_{ranks}rank']:.0f} MB/s "
+              f"(median of {out['snapshot_samples']}; first snapshot, creating the file: "
+              f"{out[f'snapshot_first_write_seconds_{ranks}rank']:.3f} s = "
+              f"{out[f'snapshot_first_bandwidth_MBps_{ranks}rank']:.0f} MB/s)")
+    print(f"machine load (1-minute average)    {out['load_average_start']:.1f} at the start, "
+          f"{out['load_average_end']:.1f} at the end, on {out['cores']} cores (above the core count other work "
+          f"shared the cores and the figures, the 2-rank ones most, are pessimistic)")
     if a.json:
         Path(a.json).write_text(json.dumps(out, indent=2))
 

@@ -1,0 +1,38 @@
+#!/bin/bash
+# Weak-scaling series as ONE SLURM job: the driver runs every rank count inside this allocation with
+# `srun -n N` (so all points share the same nodes and the same queue wait).
+#
+#   sbatch --nodes=2 --ntasks=64 --time=02:00:00 jobs/slurm_weak.sh
+#
+# Submit from the repository root (or set IPMPI_ROOT).  Environment (sbatch --export=ALL,NAME=VALUE):
+#   RANKS      rank counts (default: 1 2 4 ... up to SLURM_NTASKS)
+#   PARTICLES  particles per rank (default 250000)   STEPS  steps per run (default 100)
+#   DECOMP     slab | block | auto (default auto)     REPEAT runs per point, the fastest kept (default 1)
+#   LAUNCHER   default "srun --cpu-bind=cores --exclusive" (any command taking -n N)
+#   OUT_DIR    default $SLURM_SUBMIT_DIR/scaling_runs/weak_<decomp>_<particles>_j<jobid>
+# Writes weak.csv / .md / .json, weak_scaling.png, weak_stages.png and logs/ into OUT_DIR.
+#SBATCH --job-name=ipmpi-weak
+#SBATCH --nodes=1
+#SBATCH --ntasks=32
+#SBATCH --cpus-per-task=1
+#SBATCH --time=01:00:00
+#SBATCH --output=ipmpi-weak-%j.out
+set -euo pipefail
+ROOT="${IPMPI_ROOT:-${SLURM_SUBMIT_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}}"
+# shellcheck source=jobs/lib.sh
+source "$ROOT/jobs/lib.sh"
+
+STUDY=weak
+NT="${SLURM_NTASKS:-2}"
+if [ -z "${RANKS:-}" ]; then
+    RANKS=""; n=1
+    while [ "$n" -le "$NT" ]; do RANKS="$RANKS $n"; n=$((n * 2)); done
+fi
+PARTICLES="${PARTICLES:-250000}"
+DECOMP="${DECOMP:-auto}"
+OUT_DIR="${OUT_DIR:-${SLURM_SUBMIT_DIR:-$PWD}/scaling_runs/${STUDY}_${DECOMP}_${PARTICLES}_j${SLURM_JOB_ID:-local}}"
+"$IPMPI" warm                                  # compile once, before any rank starts
+# shellcheck disable=SC2086  # RANKS is a list
+"$PYTHON" "$ROOT/scaling/$STUDY.py" --launcher "${LAUNCHER:-srun --cpu-bind=cores --exclusive}" \
+    --ranks $RANKS --particles "$PARTICLES" --steps "${STEPS:-100}" --decomposition "$DECOMP" \
+    --repeat "${REPEAT:-1}" --cores "$NT" --out-dir "$OUT_DIR"
