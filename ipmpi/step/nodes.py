@@ -14,20 +14,19 @@ def node_values(acc, mask, nodes):
     nz, nr = mask.shape
     for i in range(nz):
         for j in range(nr):
-            a = acc[i, j]
-            out = nodes[i, j]
-            out[N_PT] = a[A_WPT] / a[A_W] if a[A_W] > 0.0 else 0.0
-            if a[A_WM] > 0.0:
-                out[N_U] = a[A_WMU] / a[A_WM]
-                out[N_V] = a[A_WMV] / a[A_WM]
-                out[N_K] = a[A_WMK] / a[A_WM]
-                out[N_RHO] = a[A_WM] / a[A_WVOL]
+            w, wm = acc[i, j, A_W], acc[i, j, A_WM]
+            nodes[i, j, N_PT] = acc[i, j, A_WPT] / w if w > 0.0 else 0.0
+            if wm > 0.0:
+                nodes[i, j, N_U] = acc[i, j, A_WMU] / wm
+                nodes[i, j, N_V] = acc[i, j, A_WMV] / wm
+                nodes[i, j, N_K] = acc[i, j, A_WMK] / wm
+                nodes[i, j, N_RHO] = wm / acc[i, j, A_WVOL]
             else:
-                out[N_RHO] = 0.0
-                out[N_U] = 0.0
-                out[N_V] = 0.0
-                out[N_K] = 0.0
-            out[N_MASK] = float(mask[i, j])
+                nodes[i, j, N_RHO] = 0.0
+                nodes[i, j, N_U] = 0.0
+                nodes[i, j, N_V] = 0.0
+                nodes[i, j, N_K] = 0.0
+            nodes[i, j, N_MASK] = float(mask[i, j])
 
 
 def fill_boundary_ghosts(nodes, axis, side, kind, b):
@@ -74,6 +73,7 @@ def classify_nodes(nodes, cls):
                 cls[i, j] = CONTACT
             else:
                 cls[i, j] = INTERIOR
+    # pt = 0 after all classes are known (the classes read the masks, never pt)
     for i in range(nz):
         for j in range(nr):
             if cls[i, j] == FREE or cls[i, j] == VACUUM:
@@ -108,9 +108,8 @@ def pressure_gradient(nodes, cls, inv_h, d, r_node0, h, alpha):
     max_div = 0.0
     for i in range(1, nz - 1):
         for j in range(1, nr - 1):
-            out = d[i, j]
-            out[D_DPTDZ] = 0.5 * (nodes[i + 1, j, N_PT] - nodes[i - 1, j, N_PT]) * inv_h
-            out[D_DPTDR] = 0.5 * (nodes[i, j + 1, N_PT] - nodes[i, j - 1, N_PT]) * inv_h
+            d[i, j, D_DPTDZ] = 0.5 * (nodes[i + 1, j, N_PT] - nodes[i - 1, j, N_PT]) * inv_h
+            d[i, j, D_DPTDR] = 0.5 * (nodes[i, j + 1, N_PT] - nodes[i, j - 1, N_PT]) * inv_h
             c = cls[i, j]
             if G <= i < nz - G and G <= j < nr - G and c != VACUUM:
                 dudz = _velocity_derivative(nodes[i - 1, j, N_U], nodes[i, j, N_U], nodes[i + 1, j, N_U],
@@ -152,19 +151,21 @@ def velocity_divergence(nodes, cls, inv_h, d, dt, r_node0, h, alpha):
             else:
                 d[i, j, D_U1] = 0.0
                 d[i, j, D_V1] = 0.0
+    # (scalars, not row views: a write through a view made every later read reload; 4x slower)
     for i in range(2, nz - 2):
         for j in range(2, nr - 2):
             c = cls[i, j]
-            out = d[i, j]
-            out[D_DUDZ] = _velocity_derivative(d[i - 1, j, D_U1], out[D_U1], d[i + 1, j, D_U1],
-                                               cls[i - 1, j], c, cls[i + 1, j], inv_h)
-            out[D_DVDR] = _velocity_derivative(d[i, j - 1, D_V1], out[D_V1], d[i, j + 1, D_V1],
-                                               cls[i, j - 1], c, cls[i, j + 1], inv_h)
+            dudz = _velocity_derivative(d[i - 1, j, D_U1], d[i, j, D_U1], d[i + 1, j, D_U1],
+                                        cls[i - 1, j], c, cls[i + 1, j], inv_h)
+            dvdr = _velocity_derivative(d[i, j - 1, D_V1], d[i, j, D_V1], d[i, j + 1, D_V1],
+                                        cls[i, j - 1], c, cls[i, j + 1], inv_h)
+            d[i, j, D_DUDZ] = dudz
+            d[i, j, D_DVDR] = dvdr
             if G <= i < nz - G and G <= j < nr - G and c != VACUUM:
-                div = abs(out[D_DUDZ]) + abs(out[D_DVDR])
+                div = abs(dudz) + abs(dvdr)
                 if alpha != 0.0:
                     r = r_node0 + j * h
-                    div += alpha * (abs(out[D_V1]) / r if r > 0.5 * h else abs(out[D_DVDR]))
+                    div += alpha * (abs(d[i, j, D_V1]) / r if r > 0.5 * h else abs(dvdr))
                 if div > max_div:
                     max_div = div
     return max_div

@@ -101,16 +101,15 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
                     wz = ws * (fz if a == 1 else 1.0 - fz)
                     for b in range(2):
                         w = wz * (fr if b == 1 else 1.0 - fr)
-                        node = d[li + a, lj + b]
-                        nv_ = nodes[li + a, lj + b]
-                        v1s += w * node[D_V1]
-                        dptdz += w * node[D_DPTDZ]
-                        dptdr += w * node[D_DPTDR]
-                        dUdz += w * node[D_DUDZ]
-                        dVdr += w * node[D_DVDR]
-                        Ut += w * nv_[N_U]
-                        Vt += w * nv_[N_V]
-                        Kt += w * nv_[N_K]
+                        ia, jb = li + a, lj + b
+                        v1s += w * d[ia, jb, D_V1]
+                        dptdz += w * d[ia, jb, D_DPTDZ]
+                        dptdr += w * d[ia, jb, D_DPTDR]
+                        dUdz += w * d[ia, jb, D_DUDZ]
+                        dVdr += w * d[ia, jb, D_DVDR]
+                        Ut += w * nodes[ia, jb, N_U]
+                        Vt += w * nodes[ia, jb, N_V]
+                        Kt += w * nodes[ia, jb, N_K]
                 if alpha != 0.0 and rs > 0.0:
                     hoop += alpha * v1s / rs
         divV = dUdz + dVdr + hoop
