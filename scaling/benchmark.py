@@ -102,6 +102,8 @@ def main():
     ap.add_argument("--particles", type=int, default=200_000)
     ap.add_argument("--steps", type=int, default=150)
     ap.add_argument("--json", help="also write the figures to this JSON file")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs per rank count; the fastest is kept (the machine is shared and noisy)")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="ipmpi-bench-"))
     out = {}
@@ -119,8 +121,9 @@ def main():
     out["startup_warm_seconds"] = warm
     args, n = deck_args(a.particles, a.steps, str(tmp / "bench.h5"))
     run(args, 1)   # make sure the default cache is warm
-    r1 = run(args, 1)
-    r2 = run(args, 2)
+    r1 = max((run(args, 1) for _ in range(a.repeat)), key=lambda r: r["rate_per_rank"])
+    r2 = max((run(args, 2) for _ in range(a.repeat)), key=lambda r: r["rate_per_rank"])
+    out["repeat"] = a.repeat
     out["particles"] = n
     out["steps"] = a.steps
     out["rate_1rank_per_core"] = r1["rate_per_rank"]
@@ -144,7 +147,7 @@ def main():
     out["load_average_start"], out["load_average_end"] = load_start, os.getloadavg()[0]
     out["cores"] = os.cpu_count()
     print(f"particles                          {n}  (Sedov, cylindrical, 1 particle per cell, {a.steps} steps)")
-    print(f"particle-steps/s per core, 1 rank  {out['rate_1rank_per_core']:.3e}")
+    print(f"particle-steps/s per core, 1 rank  {out['rate_1rank_per_core']:.3e}  (fastest of {a.repeat} runs, also below)")
     print(f"particle-steps/s per core, 2 ranks {out['rate_2ranks_per_core']:.3e}")
     print(f"parallel efficiency 1 -> 2 ranks   {100 * out['efficiency_1_to_2']:.1f} %")
     print(f"resident memory per particle       {out['rss_bytes_per_particle_marginal']:.0f} B marginal, "
