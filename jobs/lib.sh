@@ -75,3 +75,22 @@ seconds() {
     esac
     echo $(( 10#$d * 86400 + 10#$h * 3600 + 10#$m * 60 + 10#$s ))
 }
+
+
+# A strong or weak scaling series inside one SLURM allocation (slurm_strong.sh, slurm_weak.sh):
+#   scaling_series STUDY DEFAULT_PARTICLES
+scaling_series() {
+    local study="$1" nt="${SLURM_NTASKS:-2}" n=1
+    if [ -z "${RANKS:-}" ]; then
+        RANKS=""
+        while [ "$n" -le "$nt" ]; do RANKS="$RANKS $n"; n=$((n * 2)); done
+    fi
+    PARTICLES="${PARTICLES:-$2}"
+    DECOMP="${DECOMP:-auto}"
+    OUT_DIR="${OUT_DIR:-${SLURM_SUBMIT_DIR:-$PWD}/scaling_runs/${study}_${DECOMP}_${PARTICLES}_j${SLURM_JOB_ID:-local}}"
+    "$IPMPI" warm                                  # compile once, before any rank starts
+    # shellcheck disable=SC2086  # RANKS is a list
+    "$PYTHON" "$ROOT/scaling/$study.py" --launcher "${LAUNCHER:-srun --cpu-bind=cores --exclusive}" \
+        --ranks $RANKS --particles "$PARTICLES" --steps "${STEPS:-100}" --decomposition "$DECOMP" \
+        --repeat "${REPEAT:-1}" --cores "$nt" --out-dir "$OUT_DIR"
+}

@@ -22,17 +22,4 @@ ROOT="${IPMPI_ROOT:-${SLURM_SUBMIT_DIR:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.."
 # shellcheck source=jobs/lib.sh
 source "$ROOT/jobs/lib.sh"
 
-STUDY=weak
-NT="${SLURM_NTASKS:-2}"
-if [ -z "${RANKS:-}" ]; then
-    RANKS=""; n=1
-    while [ "$n" -le "$NT" ]; do RANKS="$RANKS $n"; n=$((n * 2)); done
-fi
-PARTICLES="${PARTICLES:-250000}"
-DECOMP="${DECOMP:-auto}"
-OUT_DIR="${OUT_DIR:-${SLURM_SUBMIT_DIR:-$PWD}/scaling_runs/${STUDY}_${DECOMP}_${PARTICLES}_j${SLURM_JOB_ID:-local}}"
-"$IPMPI" warm                                  # compile once, before any rank starts
-# shellcheck disable=SC2086  # RANKS is a list
-"$PYTHON" "$ROOT/scaling/$STUDY.py" --launcher "${LAUNCHER:-srun --cpu-bind=cores --exclusive}" \
-    --ranks $RANKS --particles "$PARTICLES" --steps "${STEPS:-100}" --decomposition "$DECOMP" \
-    --repeat "${REPEAT:-1}" --cores "$NT" --out-dir "$OUT_DIR"
+scaling_series weak 250000

@@ -42,6 +42,9 @@ def test_bash_syntax(script):
 def test_slurm_scripts_have_the_directives(script):
     text = script.read_text()
     assert "#SBATCH --ntasks" in text and "#SBATCH --time" in text
+    if "scaling_series" in text:           # the series scripts share their body in lib.sh
+        lib = (JOBS / "lib.sh").read_text()
+        text += lib[lib.index("scaling_series() {"):]
     assert "ipmpi\" warm" in text.replace("$IPMPI", "ipmpi")
     if script.name == "slurm_run.sh":
         assert "#SBATCH --signal=USR1@120" in text and "srun" in text and "--walltime" in text
@@ -95,6 +98,19 @@ def test_scaling_workflow_dry_run(tmp_path, warm_cache):
     assert "PROJECTION" in (out / "comm_model.md").read_text()
     measured = _read_csv(out / "comm_measured.csv")
     assert {r["split"] for r in measured} == {"slab", "block"}
+
+
+@pytest.mark.parametrize("study", ["strong", "weak"])
+def test_slurm_series_scripts_run_with_mpirun_as_the_launcher(tmp_path, warm_cache, study):
+    """The SLURM series scripts outside SLURM, with mpirun standing in for srun."""
+    out = tmp_path / study
+    proc = subprocess.run(["bash", str(JOBS / f"slurm_{study}.sh")], capture_output=True, text=True, timeout=600,
+                          env=_env(LAUNCHER="mpirun --oversubscribe", RANKS="1 2", PARTICLES=900, STEPS=4,
+                                   SLURM_NTASKS=2, OUT_DIR=out))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    rows = _read_csv(out / f"{study}.csv")
+    assert [int(r["ranks"]) for r in rows] == [1, 2]
+    assert all(math.isfinite(float(r["efficiency"])) for r in rows)
 
 
 def test_oversubscribed_runs_are_marked(tmp_path, warm_cache):
