@@ -53,7 +53,7 @@ def test_sedov_spherical_shock_radius(tmp_path, warm_cache):
 
 
 @pytest.mark.parametrize("scene, exact, tol", [("noh_planar", 4.0, 0.12), ("noh_cylindrical", 16.0, 0.12),
-                                               ("noh_spherical", 64.0, 0.25)])
+                                               ("noh_spherical", 64.0, 0.07)])  # measured +9.5%, -3.0%, -4.4%
 def test_noh_post_shock_density(tmp_path, scene, exact, tol, warm_cache):
     out = tmp_path / f"{scene}.h5"
     run_ipmpi([scene, "--out", out, "--quiet"], check=0)
