@@ -29,24 +29,49 @@ def node_values(acc, mask, nodes):
             nodes[i, j, N_MASK] = float(mask[i, j])
 
 
+@njit(cache=True)
 def fill_boundary_ghosts(nodes, axis, side, kind, b):
     """Ghost nodes beyond a grid boundary at local node index b (METHOD.md section 8).
 
     Wall and axis: reflection, the normal velocity antisymmetric and zero on the
     boundary nodes. Outflow: linear extrapolation of pt, U, V; classes copied.
-    side = -1 for the low boundary, +1 for the high one.  O(boundary) numpy work.
+    side = -1 for the low boundary, +1 for the high one; axis 0 is z, 1 is r.
+    (A kernel: as numpy slices it cost 70 us a call, most of a small run's step.)
     """
-    A = np.moveaxis(nodes, axis, 0)       # a view: boundary-normal index first
+    nz, nr, nf = nodes.shape
     normal = N_U if axis == 0 else N_V
+    n_t = nr if axis == 0 else nz          # nodes along the boundary
     if kind == BC_OUTFLOW:
         for g in range(1, G + 1):
-            A[b + side * g, :, :N_MASK] = 2.0 * A[b + side * (g - 1)][:, :N_MASK] - A[b + side * (g - 2)][:, :N_MASK]
-            A[b + side * g, :, N_MASK] = A[b, :, N_MASK]
+            i1, i0, im = b + side * g, b + side * (g - 1), b + side * (g - 2)
+            for t in range(n_t):
+                for s in range(N_MASK):
+                    if axis == 0:
+                        nodes[i1, t, s] = 2.0 * nodes[i0, t, s] - nodes[im, t, s]
+                    else:
+                        nodes[t, i1, s] = 2.0 * nodes[t, i0, s] - nodes[t, im, s]
+                if axis == 0:
+                    nodes[i1, t, N_MASK] = nodes[b, t, N_MASK]
+                else:
+                    nodes[t, i1, N_MASK] = nodes[t, b, N_MASK]
     else:
-        A[b, :, normal] = 0.0
+        for t in range(n_t):
+            if axis == 0:
+                nodes[b, t, normal] = 0.0
+            else:
+                nodes[t, b, normal] = 0.0
         for g in range(1, G + 1):
-            A[b + side * g] = A[b - side * g]
-            A[b + side * g, :, normal] *= -1.0
+            dst, src = b + side * g, b - side * g
+            for t in range(n_t):
+                for s in range(nf):
+                    if axis == 0:
+                        nodes[dst, t, s] = nodes[src, t, s]
+                    else:
+                        nodes[t, dst, s] = nodes[t, src, s]
+                if axis == 0:
+                    nodes[dst, t, normal] = -nodes[dst, t, normal]
+                else:
+                    nodes[t, dst, normal] = -nodes[t, dst, normal]
 
 
 @njit(cache=True)
