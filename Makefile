@@ -14,7 +14,7 @@ export NUMBA_NUM_THREADS := 1
 export OMP_NUM_THREADS := 1
 MPIRUN := mpirun --oversubscribe
 
-.PHONY: setup system demo test bench verify clean
+.PHONY: setup system demo test bench verify scaling clean
 setup: $(STAMP)
 
 system:
@@ -47,7 +47,20 @@ test: setup
 	$(PY) -m pytest -q tests
 
 bench: setup
-	$(PY) scaling/benchmark.py
+	$(PY) scaling/benchmark.py --json scaling/results/benchmark.json | tee scaling/results/benchmark.txt
+
+# regenerate every verification table and picture (about 15 minutes on 2 cores)
+verify: setup
+	$(PY) scaling/verify.py
+	$(PY) scaling/verify_scenes.py
+	$(PY) scaling/sod_convergence.py
+	$(PY) scaling/tuning.py
+
+# strong and weak scaling series (3 and 4 ranks oversubscribed, marked) and the communication model
+scaling: setup
+	$(PY) scaling/strong.py --ranks 1 2 3 4 --repeat 3
+	$(PY) scaling/weak.py --ranks 1 2 3 4 --repeat 3
+	$(PY) scaling/comm_model.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info
