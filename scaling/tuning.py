@@ -5,7 +5,7 @@
 
 One parameter is varied at a time around the defaults of the deck schema
 (ipmpi/deck.py): smooth_every (1, 2, 5, 10, never), the linear viscosity B,
-the quadratic viscosity B2, the CFL number, and particles per cell (1x1, 2x2,
+the quadratic viscosity B2, the CFL number, the |divV| dt limit, and particles per cell (1x1, 2x2,
 3x3).  The problems and their measures:
 
 * Sod, 400 cells (t = 0.2): L1(rho) against the exact Riemann solution;
@@ -46,6 +46,7 @@ STUDIES = [
     ("viscosity", [(str(b), b) for b in (0.25, 0.5, 1.0, 2.0)]),
     ("viscosity2", [(str(b), b) for b in (0.0, 0.5, 1.0, 2.0)]),
     ("cfl", [(str(c), c) for c in (0.25, 0.5, 0.8)]),
+    ("divv_limit", [(str(c), c) for c in (0.1, 0.2, 0.5)]),
     ("ppc", [("1x1", 1), ("2x2", 2), ("3x3", 3)]),
 ]
 
@@ -111,11 +112,12 @@ def main():
     lines = ["# Tuning study", "",
              f"`python scaling/tuning.py --ranks {a.ranks}`: one parameter varied at a time around the defaults "
              f"(cfl {DEFAULTS.cfl}, viscosity B {DEFAULTS.viscosity}, viscosity2 B2 {DEFAULTS.viscosity2}, "
-             f"smooth_every {DEFAULTS.smooth_every}; ppc as in each scene). Sod at 400 cells, Sedov and Noh "
+             f"smooth_every {DEFAULTS.smooth_every}, divv_limit {DEFAULTS.divv_limit}; ppc as in each scene). Sod at 400 cells, Sedov and Noh "
              "cylindrical at h = 0.01 (120 x 120 and 100 x 100 cells). Wall times on a shared 2-core machine (noisy). "
              "The default of each parameter is in bold.", ""]
     defaults = {"smooth_every": str(DEFAULTS.smooth_every), "viscosity": str(DEFAULTS.viscosity),
-                "viscosity2": str(DEFAULTS.viscosity2), "cfl": str(DEFAULTS.cfl), "ppc": None}
+                "viscosity2": str(DEFAULTS.viscosity2), "cfl": str(DEFAULTS.cfl),
+                "divv_limit": str(DEFAULTS.divv_limit), "ppc": None}
     for problem in a.problems:
         sub = [r for r in rows if r["problem"] == problem]
         name = next((r.get("error_name") for r in sub if r.get("error_name")), "error")
