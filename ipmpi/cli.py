@@ -142,7 +142,15 @@ def describe_setup(setup, dims, size):
     lines.append(f"numerics    cfl {num.cfl:g}, viscosity B {num.viscosity:g} (quadratic {num.viscosity2:g}), "
                  f"smooth every {num.smooth_every} steps")
     lines.append(f"run         t_end {setup.t_end:g}, {setup.deck.run.snapshots} snapshots, output {setup.output}")
-    nodes = (setup.nz // dims[0] + 6) * (setup.nr // dims[1] + 6)
+    r, g = setup.deck.run, setup.deck.grid
+    every = [f"every t = {r.checkpoint_every:g}"] if r.checkpoint_every > 0 else []
+    every += [f"every {r.checkpoint_every_steps} steps"] if r.checkpoint_every_steps > 0 else []
+    lines.append("checkpoints " + (" and ".join(every) + f", the newest {r.keep_checkpoints} kept" if every else
+                                   "only on --walltime, SIGTERM or SIGUSR1") +
+                 "; load balance " + (f"when max/mean particles > {g.balance_factor:g} (checked every "
+                                      f"{g.balance_every} steps)" if g.balance_every > 0 and size > 1 else "off"))
+    from .step import G
+    nodes = (setup.nz // dims[0] + 1 + 2 * G) * (setup.nr // dims[1] + 1 + 2 * G)
     per_rank = total / size * 165 + nodes * 109   # bytes: particle arrays (two float buffers) and node arrays
     lines.append(f"ranks       {dims[0]} x {dims[1]} = {size}; memory about {per_rank / 2**20:.1f} MiB per rank")
     return "\n".join(lines)
