@@ -15,8 +15,8 @@ from .step import N_ACC, N_NODE
 from .step.nodes import classify_nodes, node_values, pressure_gradient, velocity_divergence
 from .step.p2g import evaluate_eos, particle_to_grid
 from .step.split import count_splits, split_particles
-from .step.update import (L_IE, L_KE, L_MASS, L_MR, L_MZ, L_OUT_IE, L_OUT_KE, L_OUT_MASS,
-                          L_OUT_MR, L_OUT_MZ, N_LEDGER, grid_to_particle_update)
+from .step.update import (L_IE, L_KE, L_MASS, L_MIN_RHO, L_MR, L_MZ, L_OUT_IE, L_OUT_KE, L_OUT_MASS,
+                          L_OUT_MR, L_OUT_MZ, N_LEDGER, N_SUM, grid_to_particle_update)
 
 
 class Breakdown(Exception):
@@ -138,12 +138,12 @@ class Simulation:
             P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.nodes, self.geo, self.ints, dt, smooth,
             self.B, self.B2, self.bc, self.dest, self.local)
         T.lap(S_UPDATE)
-        sums = dom.sum_array(np.concatenate([self.local, [nbad, P.n - n_leave]]))
+        sums = dom.sum_array(np.concatenate([self.local[:N_SUM], [nbad, P.n - n_leave]]))
         T.lap(S_RED)
-        if sums[N_LEDGER] > 0:
+        if sums[N_SUM] > 0:
             where = dom.world.gather(None if nbad == 0 else self._describe(P.f_new, first), root=0)
             where = next((w for w in where if w), "") if dom.rank == 0 else ""
-            raise Breakdown(f"bad state after the update (NaN, rho <= 0 or e < 0) in {int(sums[N_LEDGER])} "
+            raise Breakdown(f"bad state after the update (NaN, rho <= 0 or e < 0) in {int(sums[N_SUM])} "
                             f"particle(s){': first ' + where if where else ''}")
         P.swap()
         if n_leave:
@@ -159,9 +159,9 @@ class Simulation:
         T.lap(S_MIGRATE)
         self.t += dt
         self.step_count += 1
-        self.n_global = int(sums[N_LEDGER + 1])
+        self.n_global = int(sums[N_SUM + 1])
         self.ledger.out += [sums[L_OUT_MASS], sums[L_OUT_MZ], sums[L_OUT_MR], sums[L_OUT_IE] + sums[L_OUT_KE]]
-        low = dom.min_array(minima(P.f, P.n))
+        low = dom.min_array(self.local[L_MIN_RHO:])      # the update kernel's minima (splitting keeps rho, e)
         self.ledger.record(self.step_count, self.t, dt, self.n_global, sums[L_MASS], sums[L_MZ], sums[L_MR],
                            sums[L_IE], sums[L_KE], low[0], low[1])
         T.lap(S_RED)
@@ -170,14 +170,14 @@ class Simulation:
         T.end_step(self.step_count, self.P.n)
         return dt
 
-    def rebalance(self, force=False):
+    def rebalance(self):
         """Move the cuts when max/mean particles per rank exceeds grid.balance_factor
         (checked every grid.balance_every steps; domain/balance.py)."""
         g, dom, P, s = self.setup.deck.grid, self.dom, self.P, self.setup
-        if dom.size == 1 or (not force and (g.balance_every == 0 or self.step_count % g.balance_every)):
+        if dom.size == 1 or g.balance_every == 0 or self.step_count % g.balance_every:
             return False
         ratio, _ = imbalance(dom, P.n)
-        if ratio <= g.balance_factor and not force:
+        if ratio <= g.balance_factor:
             return False
         bz, br = balanced_cuts(dom, P, s)
         if np.array_equal(bz, dom.bz) and np.array_equal(br, dom.br):

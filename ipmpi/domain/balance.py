@@ -14,8 +14,7 @@ cuts, so results do not change beyond round-off.
 import numpy as np
 from mpi4py import MPI
 
-from ..particles import F_R, F_Z
-from .decomposition import MIN_CELLS
+from .decomposition import MIN_CELLS, particle_cells
 
 
 def imbalance(dom, n_local):
@@ -50,9 +49,7 @@ def weighted_cuts(weights, parts, min_cells=MIN_CELLS):
 
 def balanced_cuts(dom, P, setup):
     """Collective: new cuts (bz, br) from the global particle counts per column and row."""
-    n = P.n
-    iz = np.clip(np.floor((P.f[F_Z, :n] - setup.lo[0]) / setup.h).astype(np.int64), 0, setup.nz - 1)
-    ir = np.clip(np.floor((P.f[F_R, :n] - setup.lo[1]) / setup.h).astype(np.int64), 0, setup.nr - 1)
+    iz, ir = particle_cells(P, setup)
     hist = np.concatenate([np.bincount(iz, minlength=setup.nz), np.bincount(ir, minlength=setup.nr)]).astype(np.float64)
     total = np.empty_like(hist)
     dom.world.Allreduce(hist, total, op=MPI.SUM)
@@ -62,12 +59,8 @@ def balanced_cuts(dom, P, setup):
 
 def predicted_counts(dom, P, setup, bz, br):
     """Collective: particle count every rank would own under cuts (bz, br)."""
-    n = P.n
-    iz = np.clip(np.floor((P.f[F_Z, :n] - setup.lo[0]) / setup.h).astype(np.int64), 0, setup.nz - 1)
-    ir = np.clip(np.floor((P.f[F_R, :n] - setup.lo[1]) / setup.h).astype(np.int64), 0, setup.nr - 1)
-    cz = np.clip(np.searchsorted(bz, iz, side="right") - 1, 0, dom.dims[0] - 1)
-    cr = np.clip(np.searchsorted(br, ir, side="right") - 1, 0, dom.dims[1] - 1)
-    local = np.bincount(cz * dom.dims[1] + cr, minlength=dom.size).astype(np.int64)
+    iz, ir = particle_cells(P, setup)
+    local = np.bincount(dom.owner_of_cells(iz, ir, bz, br), minlength=dom.size).astype(np.int64)
     out = np.empty_like(local)
     dom.world.Allreduce(local, out, op=MPI.SUM)
     return out

@@ -3,6 +3,7 @@ import numpy as np
 from mpi4py import MPI
 
 from ..deck import DeckError
+from ..particles import F_R, F_Z
 from ..step import G
 
 MIN_CELLS = G + 1   # a neighbour must own enough nodes to fill a ghost layer
@@ -40,6 +41,14 @@ def choose_dims(spec, size, nz, nr, source="deck"):
 def split(n, parts):
     """Boundaries of an even split of n cells into parts (as equal as integers allow)."""
     return np.array([(n * k) // parts for k in range(parts + 1)], dtype=np.int64)
+
+
+def particle_cells(P, setup):
+    """Global cell indices (iz, ir) of the particles, clamped to the grid."""
+    n = P.n
+    iz = np.clip(np.floor((P.f[F_Z, :n] - setup.lo[0]) / setup.h).astype(np.int64), 0, setup.nz - 1)
+    ir = np.clip(np.floor((P.f[F_R, :n] - setup.lo[1]) / setup.h).astype(np.int64), 0, setup.nr - 1)
+    return iz, ir
 
 
 class Domain:
@@ -87,10 +96,12 @@ class Domain:
             hi = b[c + 2] if c + 2 < len(b) else n
             self.reach.append((int(lo), int(b[c]), int(b[c + 1]), int(hi)))
 
-    def owner_of_cells(self, iz, ir):
-        """Rank owning global cells (iz, ir) (arrays), by the current cuts."""
-        cz = np.clip(np.searchsorted(self.bz, iz, side="right") - 1, 0, self.dims[0] - 1)
-        cr = np.clip(np.searchsorted(self.br, ir, side="right") - 1, 0, self.dims[1] - 1)
+    def owner_of_cells(self, iz, ir, bz=None, br=None):
+        """Rank owning global cells (iz, ir) (arrays), by the current cuts or by cuts (bz, br)."""
+        bz = self.bz if bz is None else bz
+        br = self.br if br is None else br
+        cz = np.clip(np.searchsorted(bz, iz, side="right") - 1, 0, self.dims[0] - 1)
+        cr = np.clip(np.searchsorted(br, ir, side="right") - 1, 0, self.dims[1] - 1)
         return cz * self.dims[1] + cr   # Create_cart without reordering numbers ranks row-major
 
     def describe(self):

@@ -12,6 +12,7 @@ from mpi4py import MPI
 from numba import njit
 
 from ..particles import F_R, F_Z, NF
+from .decomposition import particle_cells
 
 STAY, TO_MINUS, TO_PLUS = 0, 1, 2
 
@@ -139,9 +140,7 @@ def redistribute(dom, P, setup):
     Afterwards each rank's particles are sorted by id, so the order does not
     depend on where the particles came from.  Returns the bytes this rank sent."""
     n = P.n
-    iz = np.clip(np.floor((P.f[F_Z, :n] - setup.lo[0]) / setup.h).astype(np.int64), 0, setup.nz - 1)
-    ir = np.clip(np.floor((P.f[F_R, :n] - setup.lo[1]) / setup.h).astype(np.int64), 0, setup.nr - 1)
-    to = dom.owner_of_cells(iz, ir)
+    to = dom.owner_of_cells(*particle_cells(P, setup))
     order = np.argsort(to, kind="stable")
     send = np.empty((n, NB))
     send[:, :NF] = P.f[:, :n][:, order].T

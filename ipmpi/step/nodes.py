@@ -121,6 +121,15 @@ def _velocity_derivative(Am, A0, Ap, cm, c, cp, inv_h):
     return 0.0
 
 
+@njit(cache=True, inline="always")
+def _div_measure(dudz, dvdr, v, r, h, alpha):
+    """|dU/dz| + |dV/dr| (+ alpha |V/r|, or alpha |dV/dr| on the axis), for the |divV| dt limit."""
+    div = abs(dudz) + abs(dvdr)
+    if alpha != 0.0:
+        div += alpha * (abs(v) / r if r > 0.5 * h else abs(dvdr))
+    return div
+
+
 @njit(cache=True)
 def pressure_gradient(nodes, cls, inv_h, d, r_node0, h, alpha):
     """dpt/dz, dpt/dr by central differences (seed 3.2).
@@ -141,10 +150,7 @@ def pressure_gradient(nodes, cls, inv_h, d, r_node0, h, alpha):
                                             cls[i - 1, j], c, cls[i + 1, j], inv_h)
                 dvdr = _velocity_derivative(nodes[i, j - 1, N_V], nodes[i, j, N_V], nodes[i, j + 1, N_V],
                                             cls[i, j - 1], c, cls[i, j + 1], inv_h)
-                div = abs(dudz) + abs(dvdr)
-                if alpha != 0.0:
-                    r = r_node0 + j * h
-                    div += alpha * (abs(nodes[i, j, N_V]) / r if r > 0.5 * h else abs(dvdr))
+                div = _div_measure(dudz, dvdr, nodes[i, j, N_V], r_node0 + j * h, h, alpha)
                 if div > max_div:
                     max_div = div
     return max_div
@@ -187,10 +193,7 @@ def velocity_divergence(nodes, cls, inv_h, d, dt, r_node0, h, alpha):
             d[i, j, D_DUDZ] = dudz
             d[i, j, D_DVDR] = dvdr
             if G <= i < nz - G and G <= j < nr - G and c != VACUUM:
-                div = abs(dudz) + abs(dvdr)
-                if alpha != 0.0:
-                    r = r_node0 + j * h
-                    div += alpha * (abs(d[i, j, D_V1]) / r if r > 0.5 * h else abs(dvdr))
+                div = _div_measure(dudz, dvdr, d[i, j, D_V1], r_node0 + j * h, h, alpha)
                 if div > max_div:
                     max_div = div
     return max_div

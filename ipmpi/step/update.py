@@ -2,6 +2,8 @@
 METHOD.md section 3), with the rigid-wall, axis and outflow treatment of particles."""
 import math
 
+import numpy as np
+
 from numba import njit
 
 from ..deck import BC_OUTFLOW
@@ -9,9 +11,11 @@ from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
 from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_V1, N_K, N_U, N_V
 from .footprint import acting_density, footprint, locate, sub_point
 
-# ledger slots filled by the update (global sums are taken by the caller)
+# ledger slots filled by the update: N_SUM sums (the caller takes global sums), then two minima
 L_MASS, L_MZ, L_MR, L_IE, L_KE, L_OUT_MASS, L_OUT_MZ, L_OUT_MR, L_OUT_IE, L_OUT_KE = range(10)
-N_LEDGER = 10
+N_SUM = 10
+L_MIN_RHO, L_MIN_E = 10, 11      # smallest rho and e of the particles that stay (global minimum by the caller)
+N_LEDGER = 12
 KEEP, LEAVE = 0, 1
 
 
@@ -69,8 +73,10 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
     z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
     inv_h = 1.0 / h
     nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
-    for s in range(ledger.size):
+    for s in range(N_SUM):
         ledger[s] = 0.0
+    ledger[L_MIN_RHO] = np.inf
+    ledger[L_MIN_E] = np.inf
     nbad = 0
     first_bad = -1
     n_leave = 0
@@ -174,4 +180,8 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
             ledger[L_MR] += M * V1
             ledger[L_IE] += M * e1
             ledger[L_KE] += ke
+            if rho1 < ledger[L_MIN_RHO]:
+                ledger[L_MIN_RHO] = rho1
+            if e1 < ledger[L_MIN_E]:
+                ledger[L_MIN_E] = e1
     return nbad, first_bad, n_leave
