@@ -57,9 +57,15 @@ def test_one_and_two_ranks_agree(quick):
     for (case, cells, ranks), r in by.items():
         if ranks == 2:
             one = by[(case, cells, 1)]
-            assert r["steps"] == pytest.approx(one["steps"], rel=0.02), (case, cells)
-            # measured: identical to all digits printed, except Leblanc at 360 and 720 cells (1.3%)
-            assert r["L1_rho"] == pytest.approx(one["L1_rho"], rel=0.05), (case, cells, r["L1_rho"], one["L1_rho"])
+            if case == "leblanc":
+                # Leblanc amplifies round-off: a 1e-14 change of the initial density moves it more than
+                # the rank count does (README); measured 1.3% at 360 and 720 cells
+                assert r["steps"] == pytest.approx(one["steps"], rel=0.02), (case, cells)
+                assert r["L1_rho"] == pytest.approx(one["L1_rho"], rel=0.05), (case, cells)
+                continue
+            # everywhere else only the summation order differs
+            assert r["steps"] == one["steps"], (case, cells)
+            assert r["L1_rho"] == pytest.approx(one["L1_rho"], rel=1e-8), (case, cells, r["L1_rho"], one["L1_rho"])
 
 
 # (case, cells, key, bound, measured on 1 rank): key must be <= bound; "abs:key" bounds |key|;
