@@ -202,16 +202,17 @@ def run(sim, wall=None, quiet=False, say=print, state=None, argv=None):
     def timed_io(write):
         t0 = time.time()
         result = write()
-        io_time[0] += time.time() - t0
-        sim.timings.add(S_IO, time.time() - t0)
+        spent = time.time() - t0
+        io_time[0] += spent
+        sim.timings.add(S_IO, spent)
         return result
 
     def snapshot():
         def write():
             held = sim.timings.now.copy()
-            sim.grid_stage()
+            sim.grid_stage()                # node fields, and P.p of this state (particle_to_grid)
             sim.timings.now[:] = held       # the grid stage of a snapshot counts as I/O, not as a step
-            out.write_snapshot(sim.t, sim.step_count, sim.P, sim.pressures(), sim.nodes, sim.cls, sim.ledger,
+            out.write_snapshot(sim.t, sim.step_count, sim.P, sim.P.p, sim.nodes, sim.cls, sim.ledger,
                                sim.timings)
             if dom.rank == 0:
                 write_xdmf(setup.output)

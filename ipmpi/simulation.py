@@ -13,7 +13,7 @@ from .domain.migrate import migrate, redistribute, remove_marked
 from .particles import F_E, F_R, F_RHO, F_Z, Particles, paint
 from .step import N_ACC, N_NODE
 from .step.nodes import classify_nodes, node_values, pressure_gradient, velocity_divergence
-from .step.p2g import evaluate_eos, particle_to_grid
+from .step.p2g import particle_to_grid
 from .step.split import count_splits, split_particles
 from .step.update import (L_IE, L_KE, L_MASS, L_MIN_RHO, L_MR, L_MZ, L_OUT_IE, L_OUT_KE, L_OUT_MASS,
                           L_OUT_MR, L_OUT_MZ, N_LEDGER, N_SUM, grid_to_particle_update)
@@ -205,10 +205,3 @@ class Simulation:
         g = self.dom.sum_array(out)
         low = self.dom.min_array(minima(self.P.f, self.P.n))
         self.ledger.record(self.step_count, self.t, dt, self.n_global, *g, *low)
-
-    def pressures(self):
-        P, s = self.P, self.setup
-        p = np.zeros(P.n)
-        c = np.zeros(P.n)
-        evaluate_eos(P.f, P.mat, P.n, s.eos_kind, s.eos_par, p, c)
-        return p

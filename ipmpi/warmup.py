@@ -21,7 +21,6 @@ def warm():
     sim.smooth_every = 2
     for _ in range(2):
         sim.advance(setup.t_end)
-    sim.pressures()
     P = sim.P
     dest = np.zeros(P.capacity, dtype=np.int8)
     mark_migrants(P.f, P.n, 0, 0.0, 100.0, np.array([0, 0, 4, 8], dtype=np.int64), dest)

@@ -83,11 +83,3 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, acc, mask, p_out, 
                 lj = j - or_
                 _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, M, U, V, K, Vol, bit)
     return smax, nbad
-
-
-@njit(cache=True)
-def evaluate_eos(f, mat, n, eos_kind, eos_par, p, c):
-    """p and c of every particle (for output)."""
-    for k in range(n):
-        m = mat[k]
-        p[k], c[k] = pressure_sound(eos_kind[m], eos_par[m], f[F_RHO, k], f[F_E, k])
