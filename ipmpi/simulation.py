@@ -84,7 +84,7 @@ class Simulation:
         """Stages I and II and the node derivatives, on the current particles."""
         s, dom, P, T = self.setup, self.dom, self.P, self.timings
         T.start()
-        smax, nbad = particle_to_grid(P.f, P.mat, P.n, s.eos_kind, s.eos_par, self.geo, self.ints,
+        smax, nbad = particle_to_grid(P.f, P.mat, P.n, s.eos_kind, s.eos_par, self.geo, self.ints, self.bc,
                                       self.acc, self.mask, P.p, P.c)
         T.lap(S_P2G)
         T.bytes(C_HALO_B, reverse_exchange(dom, self.acc, self.mask))
@@ -152,7 +152,8 @@ class Simulation:
             n_split = count_splits(P.f, P.ids, P.n, self.geo, self.split_area, self.split_gen)
             if n_split:
                 P.reserve(P.n + 3 * n_split)
-                P.n = split_particles(P.f, P.ids, P.mat, P.n, self.geo, self.split_area, self.split_gen)
+                P.n = split_particles(P.f, P.ids, P.mat, P.n, self.geo, self.split_area, self.split_gen,
+                                      self.bc)
         T.lap(S_UPDATE)
         self.n_far, self.dest, nbytes = migrate(dom, P, s, self.dest)
         T.bytes(C_MIG_B, nbytes)

@@ -63,6 +63,20 @@ def sub_point(x, k, nv, a, lo, hi):
 
 
 @njit(cache=True, inline="always")
+def sub_point_sign(x, k, nv, a, lo, hi, refl_lo, refl_hi):
+    """(coordinate, sign) of sub-point k: the sign is -1 where the sub-point was mirrored back at a
+    reflecting boundary (wall, axis), for the normal components of what it carries and reads
+    (velocity, momentum, pressure gradient): in the mirror image beyond the wall they are reversed."""
+    s = sub_point(x, k, nv, a, lo, hi)
+    if nv == 1:
+        return s, 1.0
+    raw = x + ((k + 0.5) / nv - 0.5) * a
+    if (raw < lo and refl_lo) or (raw > hi and refl_hi):
+        return s, -1.0
+    return s, 1.0
+
+
+@njit(cache=True, inline="always")
 def locate(x, x0, inv_h, n):
     """Global cell index of x (clamped to the grid's n cells) and the fraction in it.
 

@@ -7,7 +7,8 @@ from numba import njit
 
 from ..materials.eos import pressure_sound
 from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
-from .footprint import acting_density, footprint, locate, sub_point
+from ..deck import BC_OUTFLOW
+from .footprint import acting_density, footprint, locate, sub_point_sign
 from . import A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WVOL
 
 
@@ -32,7 +33,7 @@ def _deposit(acc, mask, li, lj, wz0, wz1, wr0, wr1, pt, M, U, V, K, Vol, bit):
 
 
 @njit(cache=True)
-def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, acc, mask, p_out, c_out):
+def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_out, c_out):
     """Deposit bilinear (cloud-in-cell) sums of each particle (each of its sub-points) on the 4 nodes around it.
 
     acc[..., A_W] = sum w, A_WPT = sum w pt (seed 3.1, pt = p + q; weighting by
@@ -42,7 +43,8 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, acc, mask, p_out, 
     A_WVOL = sum w M / rho (node density, for the node acceleration, see nodes.py);
     mask collects the set of materials touching each node (a bit per material).
     geo = [z0, r0, h, zhi, rhi, alpha], ints = [nz, nr, oz, or_] (grid cells, local node origin).
-    p_out, c_out get each particle's pressure and sound speed.
+    p_out, c_out get each particle's pressure and sound speed.  A sub-point mirrored back at a
+    wall or the axis (bc: the four boundary kinds) carries the mirror image's reversed normal velocity.
     Returns the largest signal speed c + |v| and the number of bad particles.
     """
     acc[:] = 0.0
@@ -52,6 +54,7 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, acc, mask, p_out, 
     nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
     smax = 0.0
     nbad = 0
+    rz_lo, rz_hi, rr_lo, rr_hi = bc[0] != BC_OUTFLOW, bc[1] != BC_OUTFLOW, bc[2] != BC_OUTFLOW, bc[3] != BC_OUTFLOW
     for k in range(n):
         m = mat[k]
         rho = f[F_RHO, k]
@@ -76,10 +79,13 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, acc, mask, p_out, 
         bit = np.int32(1 << m)
         Vol = M / acting_density(M, rho, r, alpha, side)
         for sz in range(nv):
-            i, fz = locate(sub_point(z, sz, nv, side, z0, zhi), z0, inv_h, nz)
+            zs, sgz = sub_point_sign(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
+            i, fz = locate(zs, z0, inv_h, nz)
             li = i - oz
             for sr in range(nv):
-                j, fr = locate(sub_point(r, sr, nv, side, r0, rhi), r0, inv_h, nr)
+                rs, sgr = sub_point_sign(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
+                j, fr = locate(rs, r0, inv_h, nr)
                 lj = j - or_
-                _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, M, U, V, K, Vol, bit)
+                _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, M, sgz * U, sgr * V, K, Vol,
+                         bit)
     return smax, nbad

@@ -14,7 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ..particles import F_M, F_R, F_RHO, F_Z, NF
+from ..deck import BC_OUTFLOW
+from ..particles import F_M, F_R, F_RHO, F_U, F_V, F_Z, NF
 
 GEN_SHIFT = 56
 GEN_MASK = np.int64(0xF) << GEN_SHIFT
@@ -54,8 +55,10 @@ def count_splits(f, ids, n, geo, split_area, max_gen):
 
 
 @njit(cache=True)
-def split_particles(f, ids, mat, n, geo, split_area, max_gen):
-    """Split stretched particles in place (f must have room for 3 more per split); returns the new count."""
+def split_particles(f, ids, mat, n, geo, split_area, max_gen, bc):
+    """Split stretched particles in place (f must have room for 3 more per split); returns the new count.
+    A child placed beyond a wall or the axis is mirrored back with its normal velocity reversed,
+    as the mirror image of the parent's child would be (bc: the four boundary kinds)."""
     z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
     limit = split_area * h * h
     m = n
@@ -70,6 +73,11 @@ def split_particles(f, ids, mat, n, geo, split_area, max_gen):
         z = f[F_Z, k]
         zs = (_mirror(z - q, z0, zhi), _mirror(z + q, z0, zhi))
         rs = (_mirror(r - q, r0, rhi), _mirror(r + q, r0, rhi))
+        U, V = f[F_U, k], f[F_V, k]
+        sz = ((-1.0 if (z - q < z0 and bc[0] != BC_OUTFLOW) else 1.0),
+              (-1.0 if (z + q > zhi and bc[1] != BC_OUTFLOW) else 1.0))
+        sr = ((-1.0 if (r - q < r0 and bc[2] != BC_OUTFLOW) else 1.0),
+              (-1.0 if (r + q > rhi and bc[3] != BC_OUTFLOW) else 1.0))
         wsum = 2.0 * (rs[0] + rs[1]) if alpha != 0.0 else 4.0
         base = (ids[k] & BASE_MASK) * 4 + 1
         new_gen = np.int64(gen + 1) << GEN_SHIFT
@@ -83,6 +91,8 @@ def split_particles(f, ids, mat, n, geo, split_area, max_gen):
                     mat[slot] = mat[k]
                 f[F_Z, slot] = zs[a]
                 f[F_R, slot] = rs[b]
+                f[F_U, slot] = sz[a] * U
+                f[F_V, slot] = sr[b] * V
                 f[F_M, slot] = M * ((rs[b] if alpha != 0.0 else 1.0) / wsum)
                 ids[slot] = new_gen | (base + c)
                 c += 1

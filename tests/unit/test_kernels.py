@@ -66,6 +66,8 @@ def test_smoothing_heat_is_never_negative_and_conserves_energy():
 
 
 def test_splitting_conserves_mass_momentum_energy():
+    """Mass and energy exactly; momentum exactly but for the children mirrored back at a wall or
+    the axis, whose normal velocity is reversed (their mirror images' children)."""
     setup = load_deck("sedov_spherical")
     sim = Simulation(setup, MPI.COMM_SELF)
     P = sim.P
@@ -76,15 +78,36 @@ def test_splitting_conserves_mass_momentum_energy():
     def totals():
         f = P.f[:, :P.n]
         M = f[F_M]
-        return np.array([M.sum(), (M * f[F_U]).sum(), (M * f[F_V]).sum(),
-                         (M * (f[F_E] + 0.5 * (f[F_U] ** 2 + f[F_V] ** 2))).sum()])
+        return np.array([M.sum(), (M * (f[F_E] + 0.5 * (f[F_U] ** 2 + f[F_V] ** 2))).sum()])
     before = totals()
     n0 = P.n
+    parent_u = dict(zip(P.ids[:n0], P.f[F_U, :n0]))
+    parent_v = dict(zip(P.ids[:n0], P.f[F_V, :n0]))
+    parent_zr = {i: (z, r) for i, z, r in zip(P.ids[:n0], P.f[F_Z, :n0], P.f[F_R, :n0])}
     k = count_splits(P.f, P.ids, P.n, sim.geo, 2.0, 4)
     assert k == n0
     P.reserve(P.n + 3 * k)
-    P.n = split_particles(P.f, P.ids, P.mat, P.n, sim.geo, 2.0, 4)
+    P.n = split_particles(P.f, P.ids, P.mat, P.n, sim.geo, 2.0, 4, sim.bc)
     assert P.n == 4 * n0
     assert len(np.unique(P.ids[:P.n])) == P.n
     np.testing.assert_allclose(totals(), before, rtol=1e-12)
+    # each child: the parent's velocity, the normal component reversed where it was mirrored at z = 0 or r = 0
+    base = (P.ids[:P.n] & ((1 << 56) - 1)) - 1
+    parent = base // 4
+    pid = {i & ((1 << 56) - 1): i for i in parent_u}
+    n_flipped = 0
+    for c in range(P.n):
+        p = pid[parent[c]]
+        U, V = parent_u[p], parent_v[p]
+        z, r = parent_zr[p]
+        flip_z = P.f[F_U, c] == -U and U != 0.0
+        if flip_z:
+            assert min(z, 1.2 - z) < 0.5 * np.sqrt(5.0) * 0.01
+        flip_r = P.f[F_V, c] == -V
+        assert P.f[F_U, c] == U or flip_z
+        assert P.f[F_V, c] == V or flip_r
+        if flip_r:
+            assert min(r, 1.2 - r) < 0.5 * np.sqrt(5.0) * 0.01     # only a parent beside the axis or the wall
+            n_flipped += 1
+    assert n_flipped > 0
     assert (P.f[F_R, :P.n] >= 0).all() and (P.f[F_Z, :P.n] >= 0).all()

@@ -2,7 +2,7 @@
 
 pyro2 (the other peer) is an optional extra and is not tested here.
 """
-import importlib.util
+import importlib
 import math
 import sys
 from pathlib import Path
@@ -14,10 +14,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def _load(name):
-    spec = importlib.util.spec_from_file_location(f"peers_{name}", ROOT / "scaling" / "peers" / f"{name}.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    """The peer as scaling/verify.py imports it (peers.<name>): numba's on-disk cache records the module's
+    name and imports it again when it loads a kernel, so every user must import it under one name."""
+    if str(ROOT / "scaling") not in sys.path:
+        sys.path.insert(0, str(ROOT / "scaling"))
+    return importlib.import_module(f"peers.{name}")
 
 
 @pytest.fixture(scope="module")
