@@ -37,7 +37,7 @@ def test_sedov_cylindrical_shock_radius(tmp_path, warm_cache):
     out = tmp_path / "sedov.h5"
     run_ipmpi(["sedov_cylindrical", "--out", out, "--quiet"], check=0)
     m = sedov_measures(out)
-    # measured: the shock (half height of the density jump) 3.2% inside the exact radius at h = 0.01
+    # measured: the shock (half height of the density jump) 3.3% inside the exact radius at h = 0.01
     assert abs(m["R_error"]) < 0.045, m
     assert 3.0 < m["peak_rho"] < 6.0, m
     c = conservation(out)
@@ -48,12 +48,12 @@ def test_sedov_spherical_shock_radius(tmp_path, warm_cache):
     out = tmp_path / "sedov_sph.h5"
     run_ipmpi(["sedov_spherical", "--out", out, "--quiet"], check=0)
     m = sedov_measures(out)
-    # measured: 4.2% inside the exact radius at h = 0.01
+    # measured: 4.1% inside the exact radius at h = 0.01
     assert abs(m["R_error"]) < 0.055, m
 
 
 @pytest.mark.parametrize("scene, exact, tol", [("noh_planar", 4.0, 0.12), ("noh_cylindrical", 16.0, 0.12),
-                                               ("noh_spherical", 64.0, 0.07)])  # measured +9.5%, -3.0%, -4.4%
+                                               ("noh_spherical", 64.0, 0.07)])  # measured +9.5%, -3.0%, -6.1%
 def test_noh_post_shock_density(tmp_path, scene, exact, tol, warm_cache):
     out = tmp_path / f"{scene}.h5"
     run_ipmpi([scene, "--out", out, "--quiet"], check=0)
