@@ -14,6 +14,8 @@ import math
 
 from numba import njit
 
+from ..deck import BC_OUTFLOW
+
 A_MAX = 3.0        # footprint side cap in cells: keeps every sub-point within the ghost layer
 NV_MAX = 3
 
@@ -50,30 +52,29 @@ def acting_density(M, rho, r, alpha, side):
 
 
 @njit(cache=True, inline="always")
-def sub_point(x, k, nv, a, lo, hi):
-    """Coordinate of sub-point k of nv along one axis, mirrored back into [lo, hi]."""
-    if nv == 1:
-        return x
-    s = x + ((k + 0.5) / nv - 0.5) * a
-    if s < lo:
-        s = 2.0 * lo - s
-    elif s > hi:
-        s = 2.0 * hi - s
-    return s
+def reflecting(bc):
+    """Which of the four grid boundaries [z_lo, z_hi, r_lo, r_hi] reflect (wall, axis), not outflow."""
+    return bc[0] != BC_OUTFLOW, bc[1] != BC_OUTFLOW, bc[2] != BC_OUTFLOW, bc[3] != BC_OUTFLOW
 
 
 @njit(cache=True, inline="always")
-def sub_point_sign(x, k, nv, a, lo, hi, refl_lo, refl_hi):
-    """(coordinate, sign) of sub-point k: the sign is -1 where the sub-point was mirrored back at a
-    reflecting boundary (wall, axis), for the normal components of what it carries and reads
-    (velocity, momentum, pressure gradient): in the mirror image beyond the wall they are reversed."""
-    s = sub_point(x, k, nv, a, lo, hi)
+def mirror(x, lo, hi, refl_lo, refl_hi):
+    """x mirrored back into [lo, hi], and the sign that the normal components of what sits there take
+    (velocity, momentum, pressure gradient): -1 if it was mirrored at a reflecting boundary, where
+    the mirror image has them reversed; +1 inside and at an outflow boundary."""
+    if x < lo:
+        return 2.0 * lo - x, (-1.0 if refl_lo else 1.0)
+    if x > hi:
+        return 2.0 * hi - x, (-1.0 if refl_hi else 1.0)
+    return x, 1.0
+
+
+@njit(cache=True, inline="always")
+def sub_point(x, k, nv, a, lo, hi, refl_lo, refl_hi):
+    """(coordinate, sign) of sub-point k of nv along one axis, mirrored back into [lo, hi] (see mirror)."""
     if nv == 1:
-        return s, 1.0
-    raw = x + ((k + 0.5) / nv - 0.5) * a
-    if (raw < lo and refl_lo) or (raw > hi and refl_hi):
-        return s, -1.0
-    return s, 1.0
+        return x, 1.0
+    return mirror(x + ((k + 0.5) / nv - 0.5) * a, lo, hi, refl_lo, refl_hi)
 
 
 @njit(cache=True, inline="always")

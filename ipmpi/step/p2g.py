@@ -7,8 +7,7 @@ from numba import njit
 
 from ..materials.eos import pressure_sound
 from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
-from ..deck import BC_OUTFLOW
-from .footprint import acting_density, footprint, locate, sub_point_sign
+from .footprint import acting_density, footprint, locate, reflecting, sub_point
 from . import A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WVOL
 
 
@@ -54,7 +53,7 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_o
     nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
     smax = 0.0
     nbad = 0
-    rz_lo, rz_hi, rr_lo, rr_hi = bc[0] != BC_OUTFLOW, bc[1] != BC_OUTFLOW, bc[2] != BC_OUTFLOW, bc[3] != BC_OUTFLOW
+    rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
     for k in range(n):
         m = mat[k]
         rho = f[F_RHO, k]
@@ -79,11 +78,11 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_o
         bit = np.int32(1 << m)
         Vol = M / acting_density(M, rho, r, alpha, side)
         for sz in range(nv):
-            zs, sgz = sub_point_sign(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
+            zs, sgz = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
             i, fz = locate(zs, z0, inv_h, nz)
             li = i - oz
             for sr in range(nv):
-                rs, sgr = sub_point_sign(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
+                rs, sgr = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
                 j, fr = locate(rs, r0, inv_h, nr)
                 lj = j - or_
                 _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, M, sgz * U, sgr * V, K, Vol,

@@ -14,21 +14,12 @@ import math
 import numpy as np
 from numba import njit
 
-from ..deck import BC_OUTFLOW
 from ..particles import F_M, F_R, F_RHO, F_U, F_V, F_Z, NF
+from .footprint import mirror, reflecting
 
 GEN_SHIFT = 56
 GEN_MASK = np.int64(0xF) << GEN_SHIFT
 BASE_MASK = (np.int64(1) << GEN_SHIFT) - 1
-
-
-@njit(cache=True, inline="always")
-def _mirror(x, lo, hi):
-    if x < lo:
-        return 2.0 * lo - x
-    if x > hi:
-        return 2.0 * hi - x
-    return x
 
 
 @njit(cache=True, inline="always")
@@ -61,6 +52,7 @@ def split_particles(f, ids, mat, n, geo, split_area, max_gen, bc):
     as the mirror image of the parent's child would be (bc: the four boundary kinds)."""
     z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
     limit = split_area * h * h
+    rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
     m = n
     for k in range(n):
         A = _area_to_split(f, ids, k, alpha, limit, max_gen)
@@ -71,13 +63,13 @@ def split_particles(f, ids, mat, n, geo, split_area, max_gen, bc):
         gen = (ids[k] >> GEN_SHIFT) & 0xF
         q = 0.25 * math.sqrt(A)
         z = f[F_Z, k]
-        zs = (_mirror(z - q, z0, zhi), _mirror(z + q, z0, zhi))
-        rs = (_mirror(r - q, r0, rhi), _mirror(r + q, r0, rhi))
+        z0m, sz0 = mirror(z - q, z0, zhi, rz_lo, rz_hi)
+        z1m, sz1 = mirror(z + q, z0, zhi, rz_lo, rz_hi)
+        r0m, sr0 = mirror(r - q, r0, rhi, rr_lo, rr_hi)
+        r1m, sr1 = mirror(r + q, r0, rhi, rr_lo, rr_hi)
+        zs, sz = (z0m, z1m), (sz0, sz1)
+        rs, sr = (r0m, r1m), (sr0, sr1)
         U, V = f[F_U, k], f[F_V, k]
-        sz = ((-1.0 if (z - q < z0 and bc[0] != BC_OUTFLOW) else 1.0),
-              (-1.0 if (z + q > zhi and bc[1] != BC_OUTFLOW) else 1.0))
-        sr = ((-1.0 if (r - q < r0 and bc[2] != BC_OUTFLOW) else 1.0),
-              (-1.0 if (r + q > rhi and bc[3] != BC_OUTFLOW) else 1.0))
         wsum = 2.0 * (rs[0] + rs[1]) if alpha != 0.0 else 4.0
         base = (ids[k] & BASE_MASK) * 4 + 1
         new_gen = np.int64(gen + 1) << GEN_SHIFT

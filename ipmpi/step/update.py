@@ -9,7 +9,7 @@ from numba import njit
 from ..deck import BC_OUTFLOW
 from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
 from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_V1, N_K, N_U, N_V
-from .footprint import acting_density, footprint, locate, sub_point_sign
+from .footprint import acting_density, footprint, locate, reflecting, sub_point
 
 # ledger slots filled by the update: N_SUM sums (the caller takes global sums), then two minima
 L_MASS, L_MZ, L_MR, L_IE, L_KE, L_OUT_MASS, L_OUT_MZ, L_OUT_MR, L_OUT_IE, L_OUT_KE = range(10)
@@ -69,7 +69,7 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
       footprint only, and with its own far lower density it gained energy from
       nothing and broke down in rarefied cores;
     - a sub-point mirrored back at a wall or the axis reads the normal components (dpt/dz or
-      dpt/dr, Ut or Vt) with reversed sign, as its mirror image would (footprint.sub_point_sign).
+      dpt/dr, Ut or Vt) with reversed sign, as its mirror image would (footprint.mirror).
     Returns (number of bad new states, index of the first, particles that left).
     """
     z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
@@ -81,7 +81,7 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
     ledger[L_MIN_E] = np.inf
     nbad = 0
     first_bad = -1
-    rz_lo, rz_hi, rr_lo, rr_hi = bc[0] != BC_OUTFLOW, bc[1] != BC_OUTFLOW, bc[2] != BC_OUTFLOW, bc[3] != BC_OUTFLOW
+    rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
     n_leave = 0
     for k in range(n):
         z = f[F_Z, k]
@@ -99,11 +99,11 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
         Kt = 0.0
         hoop = 0.0      # alpha V/r of the new velocity, averaged over the sub-points
         for sz in range(nv):
-            zs, sgz = sub_point_sign(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
+            zs, sgz = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
             i, fz = locate(zs, z0, inv_h, nz)
             li = i - oz
             for sr in range(nv):
-                rs, sgr = sub_point_sign(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
+                rs, sgr = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
                 j, fr = locate(rs, r0, inv_h, nr)
                 lj = j - or_
                 v1s = 0.0

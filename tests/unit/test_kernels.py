@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from ipmpi.deck import load_deck
+from ipmpi.deck import BC_OUTFLOW, load_deck
 from ipmpi.domain.decomposition import choose_dims, split
 from ipmpi.materials.eos import EOS_IDEAL_GAS, EOS_STIFFENED_GAS, internal_energy, pressure_sound
 from ipmpi.particles import F_E, F_M, F_R, F_RHO, F_U, F_V, F_Z
@@ -66,8 +66,8 @@ def test_smoothing_heat_is_never_negative_and_conserves_energy():
 
 
 def test_splitting_conserves_mass_momentum_energy():
-    """Mass and energy exactly; momentum exactly but for the children mirrored back at a wall or
-    the axis, whose normal velocity is reversed (their mirror images' children)."""
+    """Mass and energy exactly; each child has its parent's velocity, with the normal component
+    reversed exactly when the child was mirrored back at a wall or the axis (its mirror image's)."""
     setup = load_deck("sedov_spherical")
     sim = Simulation(setup, MPI.COMM_SELF)
     P = sim.P
@@ -81,9 +81,7 @@ def test_splitting_conserves_mass_momentum_energy():
         return np.array([M.sum(), (M * (f[F_E] + 0.5 * (f[F_U] ** 2 + f[F_V] ** 2))).sum()])
     before = totals()
     n0 = P.n
-    parent_u = dict(zip(P.ids[:n0], P.f[F_U, :n0]))
-    parent_v = dict(zip(P.ids[:n0], P.f[F_V, :n0]))
-    parent_zr = {i: (z, r) for i, z, r in zip(P.ids[:n0], P.f[F_Z, :n0], P.f[F_R, :n0])}
+    parents = {int(i): P.f[:, k].copy() for k, i in enumerate(P.ids[:n0])}
     k = count_splits(P.f, P.ids, P.n, sim.geo, 2.0, 4)
     assert k == n0
     P.reserve(P.n + 3 * k)
@@ -91,23 +89,65 @@ def test_splitting_conserves_mass_momentum_energy():
     assert P.n == 4 * n0
     assert len(np.unique(P.ids[:P.n])) == P.n
     np.testing.assert_allclose(totals(), before, rtol=1e-12)
-    # each child: the parent's velocity, the normal component reversed where it was mirrored at z = 0 or r = 0
-    base = (P.ids[:P.n] & ((1 << 56) - 1)) - 1
-    parent = base // 4
-    pid = {i & ((1 << 56) - 1): i for i in parent_u}
+    z0, r0, _, zhi, rhi = sim.geo[:5]
+    assert (sim.bc != BC_OUTFLOW).all()                 # walls and the axis: every boundary reflects
+    base = (P.ids[:P.n] & ((1 << 56) - 1)) - 1          # child c of parent b has base 4 b + c
     n_flipped = 0
     for c in range(P.n):
-        p = pid[parent[c]]
-        U, V = parent_u[p], parent_v[p]
-        z, r = parent_zr[p]
-        flip_z = P.f[F_U, c] == -U and U != 0.0
-        if flip_z:
-            assert min(z, 1.2 - z) < 0.5 * np.sqrt(5.0) * 0.01
-        flip_r = P.f[F_V, c] == -V
-        assert P.f[F_U, c] == U or flip_z
-        assert P.f[F_V, c] == V or flip_r
-        if flip_r:
-            assert min(r, 1.2 - r) < 0.5 * np.sqrt(5.0) * 0.01     # only a parent beside the axis or the wall
-            n_flipped += 1
+        pf = parents[int(base[c] // 4)]
+        a, b = divmod(int(base[c] % 4), 2)             # a: the z side (0: z - q), b: the r side
+        q = 0.25 * np.sqrt(pf[F_M] / (pf[F_RHO] * pf[F_R]))
+        zc, rc = pf[F_Z] + (2 * a - 1) * q, pf[F_R] + (2 * b - 1) * q
+        flip_z, flip_r = not z0 <= zc <= zhi, not r0 <= rc <= rhi
+        assert P.f[F_U, c] == (-1.0 if flip_z else 1.0) * pf[F_U]
+        assert P.f[F_V, c] == (-1.0 if flip_r else 1.0) * pf[F_V]
+        n_flipped += flip_z + flip_r
     assert n_flipped > 0
     assert (P.f[F_R, :P.n] >= 0).all() and (P.f[F_Z, :P.n] >= 0).all()
+
+
+_CLOUD = """
+title = "a square of gas expanding into vacuum"
+[run]
+t_end = 0.3
+snapshots = 0
+[grid]
+geometry = "planar"
+lo = [{lo}, {lo}]
+hi = [0.6, 0.6]
+h = 0.02
+[materials.gas]
+eos = "ideal_gas"
+gamma = 1.4
+[[regions]]
+material = "gas"
+shape = "box"
+lo = [{glo}, {glo}]
+hi = [0.2, 0.2]
+rho = 1.0
+p = 1.0
+"""
+
+
+def test_quadrant_with_symmetry_walls_equals_the_full_plane(tmp_path):
+    """Reflecting walls are mirrors: a quadrant with walls on z = 0 and r = 0 runs exactly like the
+    quadrant of the symmetric full-plane run.  The cloud's centre rarefies, so its particles grow
+    large footprints whose sub-points reach across the walls (19 of them by the end); before the
+    mirrored sub-points took the normal components reversed, the two differed by 3e-3."""
+    runs = {}
+    for name, lo, glo in (("full", -0.6, -0.2), ("quadrant", 0.0, 0.0)):
+        deck = tmp_path / f"{name}.toml"
+        deck.write_text(_CLOUD.format(lo=lo, glo=glo))
+        sim = Simulation(load_deck(str(deck)), MPI.COMM_SELF)
+        while sim.t < 0.3:
+            sim.advance(0.3)
+        P = sim.P
+        f = P.f[:, :P.n]
+        keep = (f[F_Z] > 0) & (f[F_R] > 0)
+        runs[name] = f[:, keep][:, np.lexsort((f[F_R, keep], f[F_Z, keep]))]
+    full, quad = runs["full"], runs["quadrant"]
+    assert full.shape == quad.shape
+    A = quad[F_M] / quad[F_RHO]
+    assert ((A > 1.5625 * 0.02 ** 2) & (np.minimum(quad[F_Z], quad[F_R]) < 0.5 * np.sqrt(A))).sum() > 5
+    for fld in (F_Z, F_R, F_U, F_V, F_RHO, F_E):
+        np.testing.assert_allclose(quad[fld], full[fld], rtol=0, atol=1e-11 * np.abs(full[fld]).max())
