@@ -844,13 +844,13 @@ What limits the missed targets (observed in the default run of this driver; the 
 tables below and may move when the engine changes - regenerate):
 
 - **Sedov shock radius.** The error grows with resolution instead of shrinking: cylindrical +4.3%, +0.4%,
-  -2.0%, -3.2% at 30, 60, 90, 120 cells (a first default run had -6.3% at 240), spherical -0.3%, -3.0%,
-  -3.9%, -4.3%. The total energy is not conserved: +8 to +10% (cylindrical) and -14% (spherical) at
-  t = 1 (column energy drift). With R ~ E^(1/(j+2)), -14% energy accounts for -3% of the spherical
+  -2.0%, -3.3% at 30, 60, 90, 120 cells (a first default run had -6.3% at 240), spherical -0.2%, -2.6%,
+  -3.4%, -4.1%. The total energy is not conserved: +8 to +10% (cylindrical) and -13 to -16% (spherical) at
+  t = 1 (column energy drift). With R ~ E^(1/(j+2)), -13% energy accounts for -2.8% of the spherical
   radius; the cylindrical run gains energy yet its shock lags, so energy alone does not explain it.
   The peak density is 2-4 against the exact 6 (the shell is a few cells thick), and L1(rho) does not
   converge (0.15 - 0.3 at every size).
-- **Noh post-shock density.** Spherical converges and meets 5% at 400 cells (-43%, -20%, -4%, +4%).
+- **Noh post-shock density.** Spherical converges and meets 5% at 400 cells (-44%, -22%, -6%, +2%).
   Cylindrical passes through the exact value and overshoots (-19%, -3%, +7%, +12% from 50 to 400 cells).
   Planar settles at 4.53 (+13%) from 400 cells on and does not converge. The energy falls by 5-20% in all
   three (the wall-heating region is 1, 4 and 8 cells wide). Not explained here: an engine finding.
