@@ -83,6 +83,8 @@ class Numerics(_Table):
     viscosity2: NonNeg = 1.0                  # B2 of the quadratic term (METHOD 10)
     smooth_every: Annotated[int, Field(ge=0)] = 5   # 0: never smooth
     divv_limit: Annotated[float, Field(gt=0, le=1)] = 0.5   # |divV| dt stays below this
+    force: Literal["seed", "compatible"] = "seed"   # node force: seed (3.1)-(3.2), or the pdV-compatible one
+    theta: Annotated[float, Field(ge=0.5, le=1)] = 1.0   # compatible force: divV of U + theta dt a
     split_area: NonNeg = 0.0                  # split a particle grown past this many cells (0: never)
     split_generations: Annotated[int, Field(ge=0, le=15)] = 4   # at most this many splits of one particle
 

@@ -11,8 +11,9 @@ from .domain.decomposition import Domain
 from .domain.halo import forward_exchange, reverse_exchange
 from .domain.migrate import migrate, redistribute, remove_marked
 from .particles import F_E, F_R, F_RHO, F_Z, Particles, paint
-from .step import N_ACC, N_NODE
-from .step.nodes import classify_nodes, node_values, pressure_gradient, velocity_divergence
+from .step import D_U1, D_V1, G, N_ACC, N_NODE, N_U, N_V
+from .step.compatible import compatible_update, node_divergence, remap_velocity, velocity_update
+from .step.nodes import classify_nodes, node_force, node_values, pressure_gradient, velocity_divergence
 from .step.p2g import particle_to_grid
 from .step.split import count_splits, split_particles
 from .step.update import (L_IE, L_KE, L_MASS, L_MIN_RHO, L_MR, L_MZ, L_OUT_IE, L_OUT_KE, L_OUT_MASS,
@@ -43,6 +44,7 @@ class Simulation:
         num = setup.deck.numerics
         self.cfl, self.B, self.B2 = num.cfl, num.viscosity, num.viscosity2
         self.smooth_every, self.divv_limit = num.smooth_every, num.divv_limit
+        self.compat, self.theta = num.force == "compatible", num.theta
         self.split_area, self.split_gen = num.split_area, num.split_generations
         b = setup.bc
         self.bc = np.array([b["z_lo"], b["z_hi"], b["r_lo"], b["r_hi"]], dtype=np.int64)
@@ -76,8 +78,12 @@ class Simulation:
         self.mask = np.zeros(dom.shape, dtype=np.int32)
         self.nodes = np.zeros(dom.shape + (N_NODE,))
         self.cls = np.zeros(dom.shape, dtype=np.int8)
+        self.no_mask = np.zeros(dom.shape, dtype=np.int32)    # the second deposit (compatible form) has no materials
         # [nz, nr, oz, or_]: the global node index of local node 0
         self.ints = np.array([self.setup.nz, self.setup.nr, dom.oz, dom.or_], dtype=np.int64)
+        # local node index of the physical boundaries [z_lo, z_hi, r_lo, r_hi] on this rank, -1 if not here
+        self.bnd = np.array([G if dom.at_zlo else -1, G + dom.ncz if dom.at_zhi else -1,
+                             G if dom.at_rlo else -1, G + dom.ncr if dom.at_rhi else -1], dtype=np.int64)
 
     # ------------------------------------------------------------ stages
     def grid_stage(self):
@@ -85,16 +91,19 @@ class Simulation:
         s, dom, P, T = self.setup, self.dom, self.P, self.timings
         T.start()
         smax, nbad = particle_to_grid(P.f, P.mat, P.n, s.eos_kind, s.eos_par, self.geo, self.ints, self.bc,
-                                      self.acc, self.mask, P.p, P.c)
+                                      self.acc, self.mask, P.p, P.c, self.compat)
         T.lap(S_P2G)
         T.bytes(C_HALO_B, reverse_exchange(dom, self.acc, self.mask))
         T.lap(S_HALO)
-        node_values(self.acc, self.mask, self.nodes)
+        node_values(self.acc, self.mask, self.nodes, self.compat)
         T.lap(S_NODES)
         T.bytes(C_HALO_B, forward_exchange(dom, self.nodes, self.bc))
         T.lap(S_HALO)
-        classify_nodes(self.nodes, self.cls)
-        max_div = pressure_gradient(self.nodes, self.cls, self.inv_h, self.acc, s.lo[1] + dom.or_ * s.h, s.h, s.alpha)
+        classify_nodes(self.nodes, self.cls, self.compat)
+        r_node0 = s.lo[1] + dom.or_ * s.h
+        max_div = pressure_gradient(self.nodes, self.cls, self.inv_h, self.acc, r_node0, s.h, s.alpha)
+        if self.compat:
+            node_force(self.nodes, self.cls, self.acc, self.inv_h, r_node0, s.h, s.alpha, self.bnd, self.bc)
         T.lap(S_NODES)
         return smax, nbad, max_div
 
@@ -122,21 +131,24 @@ class Simulation:
         dt = self.time_step(smax, nbad, max_div, t_stop)
         T.lap(S_RED)
         r_node0 = s.lo[1] + dom.or_ * s.h
-        for _ in range(8):
-            # |divV| dt of the velocity after the step stays within the limit: shorten dt if not
-            div1 = velocity_divergence(self.nodes, self.cls, self.inv_h, self.acc, dt, r_node0, s.h, s.alpha)
-            T.lap(S_NODES)
-            div1 = dom.max_array(np.array([div1]))[0] if dom.size > 1 else div1
-            T.lap(S_RED)
-            if div1 * dt <= 1.5 * self.divv_limit:
-                break
-            dt *= self.divv_limit / (div1 * dt)
         smooth = self.smooth_every > 0 and (self.step_count + 1) % self.smooth_every == 0
         if self.dest.size < P.capacity:
             self.dest = np.zeros(P.capacity, dtype=np.int8)
-        nbad, first, n_leave = grid_to_particle_update(
-            P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.nodes, self.geo, self.ints, dt, smooth,
-            self.B, self.B2, self.bc, self.dest, self.local)
+        if self.compat:
+            dt, nbad, first, n_leave = self._compatible_update(dt, smooth, r_node0)
+        else:
+            for _ in range(8):
+                # |divV| dt of the velocity after the step stays within the limit: shorten dt if not
+                div1 = velocity_divergence(self.nodes, self.cls, self.inv_h, self.acc, dt, r_node0, s.h, s.alpha)
+                T.lap(S_NODES)
+                div1 = dom.max_array(np.array([div1]))[0] if dom.size > 1 else div1
+                T.lap(S_RED)
+                if div1 * dt <= 1.5 * self.divv_limit:
+                    break
+                dt *= self.divv_limit / (div1 * dt)
+            nbad, first, n_leave = grid_to_particle_update(
+                P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.nodes, self.geo, self.ints, dt, smooth,
+                self.B, self.B2, self.bc, self.dest, self.local)
         T.lap(S_UPDATE)
         sums = dom.sum_array(np.concatenate([self.local[:N_SUM], [nbad, P.n - n_leave]]))
         T.lap(S_RED)
@@ -170,6 +182,32 @@ class Simulation:
         T.lap(S_BALANCE)
         T.end_step(self.step_count, self.P.n)
         return dt
+
+    def _compatible_update(self, dt, smooth, r_node0):
+        """The energy-compatible step (step/compatible.py): velocities, their momentum on the nodes
+        (exchanged as the first deposit), the divergence of that node velocity, the rest of the update."""
+        s, dom, P, T = self.setup, self.dom, self.P, self.timings
+        uv_before = self.nodes[..., N_U:N_V + 1].copy()
+        for _ in range(8):
+            velocity_update(P.f, P.f_new, P.n, self.acc, self.nodes, self.geo, self.ints, dt, smooth, self.theta,
+                            self.bc)
+            T.lap(S_UPDATE)
+            T.bytes(C_HALO_B, reverse_exchange(dom, self.acc[..., D_V1:D_U1 + 1], self.no_mask))
+            T.lap(S_HALO)
+            remap_velocity(self.acc, self.nodes)
+            T.bytes(C_HALO_B, forward_exchange(dom, self.nodes, self.bc))
+            T.lap(S_HALO)
+            div1 = node_divergence(self.nodes, self.cls, self.inv_h, self.acc, r_node0, s.h, s.alpha)
+            T.lap(S_NODES)
+            div1 = dom.max_array(np.array([div1]))[0] if dom.size > 1 else div1
+            T.lap(S_RED)
+            if div1 * dt <= 1.5 * self.divv_limit:
+                break
+            # |divV| dt stays within the limit: a shorter step, from the node values before this try
+            dt *= self.divv_limit / (div1 * dt)
+            self.nodes[..., N_U:N_V + 1] = uv_before
+        return (dt,) + compatible_update(P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.geo, self.ints, dt,
+                                         self.B, self.B2, self.bc, self.dest, self.local)
 
     def rebalance(self):
         """Move the cuts when max/mean particles per rank exceeds grid.balance_factor

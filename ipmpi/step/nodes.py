@@ -9,18 +9,22 @@ from . import (A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WVOL, CONTACT, D_DPTDR, 
 
 
 @njit(cache=True)
-def node_values(acc, mask, nodes):
-    """pt = sum w pt / sum w (seed 3.1); U, V = momentum / mass (METHOD.md 3); K likewise by mass."""
+def node_values(acc, mask, nodes, compat):
+    """pt = sum w pt / sum w (seed 3.1); U, V = momentum / mass (METHOD.md 3); K likewise by mass.
+    compat (compatible force, see node_force): N_PT keeps the sum w V pt and N_RHO the node mass sum w M."""
     nz, nr = mask.shape
     for i in range(nz):
         for j in range(nr):
             w, wm = acc[i, j, A_W], acc[i, j, A_WM]
-            nodes[i, j, N_PT] = acc[i, j, A_WPT] / w if w > 0.0 else 0.0
+            if compat:
+                nodes[i, j, N_PT] = acc[i, j, A_WPT]
+            else:
+                nodes[i, j, N_PT] = acc[i, j, A_WPT] / w if w > 0.0 else 0.0
             if wm > 0.0:
                 nodes[i, j, N_U] = acc[i, j, A_WMU] / wm
                 nodes[i, j, N_V] = acc[i, j, A_WMV] / wm
                 nodes[i, j, N_K] = acc[i, j, A_WMK] / wm
-                nodes[i, j, N_RHO] = wm / acc[i, j, A_WVOL]
+                nodes[i, j, N_RHO] = wm if compat else wm / acc[i, j, A_WVOL]
             else:
                 nodes[i, j, N_RHO] = 0.0
                 nodes[i, j, N_U] = 0.0
@@ -75,7 +79,7 @@ def fill_boundary_ghosts(nodes, axis, side, kind, b):
 
 
 @njit(cache=True)
-def classify_nodes(nodes, cls):
+def classify_nodes(nodes, cls, compat):
     """Node classes (seed Fig. 3.3, METHOD.md 10: the 8 surrounding nodes), then
     pt = 0 on free and vacuum nodes (gas: the free surface carries no pressure)."""
     nz, nr = cls.shape
@@ -98,7 +102,10 @@ def classify_nodes(nodes, cls):
                 cls[i, j] = CONTACT
             else:
                 cls[i, j] = INTERIOR
-    # pt = 0 after all classes are known (the classes read the masks, never pt)
+    # pt = 0 after all classes are known (the classes read the masks, never pt); the compatible
+    # force keeps the pressure sums of free nodes: their partial sums are the free surface
+    if compat:
+        return
     for i in range(nz):
         for j in range(nr):
             if cls[i, j] == FREE or cls[i, j] == VACUUM:
@@ -197,3 +204,127 @@ def velocity_divergence(nodes, cls, inv_h, d, dt, r_node0, h, alpha):
                 if div > max_div:
                     max_div = div
     return max_div
+
+
+@njit(cache=True, inline="always")
+def _velocity_coefficients(cm, c, cp, inv_h):
+    """The weights (on A[-1], A[0], A[+1]) of _velocity_derivative, a linear map of the node values."""
+    if c != FREE:
+        return -0.5 * inv_h, 0.0, 0.5 * inv_h
+    has_m = cm != VACUUM
+    has_p = cp != VACUUM
+    if has_m and has_p:
+        return -0.5 * inv_h, 0.0, 0.5 * inv_h
+    if has_p:
+        return 0.0, -inv_h, inv_h
+    if has_m:
+        return -inv_h, inv_h, 0.0
+    return 0.0, 0.0, 0.0
+
+
+@njit(cache=True)
+def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
+    """Node acceleration compatible with the particles' pdV work (METHOD.md 10, README "Method notes").
+
+    With P = sum w V pt on the nodes (particle_to_grid, compatible mode) the particles' work in a step
+    is -dt sum_nodes P (D . U*), D the node divergence of velocity_divergence (central, one-sided at free
+    nodes, + alpha V/r).  The force that does exactly this work is the adjoint F = D^T P:
+        F_z[i, j] = sum over i' = i-1, i, i+1 of P[i', j] * (weight of U[i, j] in dU/dz at [i', j]),
+    likewise F_r, with the radial divergence in flux form (r V)' / r in axisymmetric geometry; a = F / m,
+    m = sum w M.  The flux form makes F vanish in a gas at rest at uniform pressure also beside the
+    axis (with dV/dr + V/r it pushed the nodes next to the axis outward by p h^2 / 2).
+    In the interior F = -(P[i+1] - P[i-1]) / 2h, the seed's central gradient of a pressure sum.
+    Stores -a in the pressure-gradient slots (the update then does U1 = U - dt * slot).
+    bnd: local index of the [z_lo, z_hi, r_lo, r_hi] physical boundary nodes, -1 where the rank has none.
+    """
+    nz, nr = cls.shape
+    for i in range(nz):
+        for j in range(nr):
+            d[i, j, D_DPTDZ] = 0.0
+            d[i, j, D_DPTDR] = 0.0
+    # z: lines of constant j
+    for axis in range(2):
+        n_line = nz if axis == 0 else nr
+        n_t = nr if axis == 0 else nz
+        b_lo, b_hi = bnd[2 * axis], bnd[2 * axis + 1]
+        slot = D_DPTDZ if axis == 0 else D_DPTDR
+        for t in range(n_t):
+            for k in range(2, n_line - 2):
+                F = 0.0
+                for s in range(-1, 2):
+                    kk = k + s
+                    if b_lo >= 0 and kk < b_lo:
+                        continue       # ghosts beyond a physical boundary do no work (no particle uses them)
+                    if b_hi >= 0 and kk > b_hi:
+                        continue
+                    if axis == 0:
+                        Pk = nodes[kk, t, N_PT]
+                        cm, c0, cp = cls[kk - 1, t], cls[kk, t], cls[kk + 1, t]
+                    else:
+                        Pk = nodes[t, kk, N_PT]
+                        cm, c0, cp = cls[t, kk - 1], cls[t, kk], cls[t, kk + 1]
+                    if Pk == 0.0:
+                        continue
+                    am, a0, ap = _velocity_coefficients(cm, c0, cp, inv_h)
+                    if axis == 1 and alpha != 0.0:
+                        # the radial divergence in flux form, (r V)' / r, and 2 dV/dr on the axis (node_divergence)
+                        rkk = r_node0 + kk * h
+                        if rkk < 0.5 * h:
+                            am, a0, ap = 2.0 * am, 2.0 * a0, 2.0 * ap
+                        else:
+                            am, ap = am * (rkk - h) / rkk, ap * (rkk + h) / rkk
+                    if kk == b_lo:      # A[b-1] = -A[b+1] (wall, axis) or 2 A[b] - A[b+1] (outflow)
+                        ap, a0 = ap - am, a0 + 2.0 * am
+                        am = 0.0
+                    elif kk == b_hi:
+                        am, a0 = am - ap, a0 + 2.0 * ap
+                        ap = 0.0
+                    wgt = ap if s == -1 else (a0 if s == 0 else am)
+                    F += Pk * wgt
+                if axis == 0:
+                    d[k, t, slot] = F
+                else:
+                    d[t, k, slot] = F
+    # a = F / m, stored as -a
+    for i in range(nz):
+        for j in range(nr):
+            m = nodes[i, j, N_RHO]      # node mass, see node_values (compatible mode)
+            if m > 0.0:
+                d[i, j, D_DPTDZ] = -d[i, j, D_DPTDZ] / m
+                d[i, j, D_DPTDR] = -d[i, j, D_DPTDR] / m
+            else:
+                d[i, j, D_DPTDZ] = 0.0
+                d[i, j, D_DPTDR] = 0.0
+    # walls and the axis: no normal acceleration on the boundary nodes; the ghosts beyond mirror
+    # (or, at an outflow, extrapolate) so that the node velocity after the step is filled as the nodes are
+    for axis in range(2):
+        n_line = nz if axis == 0 else nr
+        n_t = nr if axis == 0 else nz
+        slot = D_DPTDZ if axis == 0 else D_DPTDR
+        for side in range(2):
+            b = bnd[2 * axis + side]
+            if b < 0:
+                continue
+            sg = -1 if side == 0 else 1
+            kind = bc[2 * axis + side]
+            for t in range(n_t):
+                for g in range(1, G + 1):
+                    dst, src = b + sg * g, b - sg * g
+                    if dst < 0 or dst >= n_line or src < 0 or src >= n_line:
+                        continue
+                    for s2 in (D_DPTDZ, D_DPTDR):
+                        if axis == 0:
+                            if kind == BC_OUTFLOW:
+                                d[dst, t, s2] = 2.0 * d[dst - sg, t, s2] - d[dst - 2 * sg, t, s2]
+                            else:
+                                d[dst, t, s2] = d[src, t, s2] * (-1.0 if s2 == slot else 1.0)
+                        else:
+                            if kind == BC_OUTFLOW:
+                                d[t, dst, s2] = 2.0 * d[t, dst - sg, s2] - d[t, dst - 2 * sg, s2]
+                            else:
+                                d[t, dst, s2] = d[t, src, s2] * (-1.0 if s2 == slot else 1.0)
+                if kind != BC_OUTFLOW:
+                    if axis == 0:
+                        d[b, t, slot] = 0.0
+                    else:
+                        d[t, b, slot] = 0.0

@@ -32,7 +32,7 @@ def _deposit(acc, mask, li, lj, wz0, wz1, wr0, wr1, pt, M, U, V, K, Vol, bit):
 
 
 @njit(cache=True)
-def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_out, c_out):
+def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_out, c_out, compat):
     """Deposit bilinear (cloud-in-cell) sums of each particle (each of its sub-points) on the 4 nodes around it.
 
     acc[..., A_W] = sum w, A_WPT = sum w pt (seed 3.1, pt = p + q; weighting by
@@ -44,6 +44,7 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_o
     geo = [z0, r0, h, zhi, rhi, alpha], ints = [nz, nr, oz, or_] (grid cells, local node origin).
     p_out, c_out get each particle's pressure and sound speed.  A sub-point mirrored back at a
     wall or the axis (bc: the four boundary kinds) carries the mirror image's reversed normal velocity.
+    compat: A_WPT collects sum w V pt instead, V the particle's (acting) volume (nodes.node_force).
     Returns the largest signal speed c + |v| and the number of bad particles.
     """
     acc[:] = 0.0
@@ -77,6 +78,8 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_o
         ws = 1.0 / (nv * nv)
         bit = np.int32(1 << m)
         Vol = M / acting_density(M, rho, r, alpha, side)
+        if compat:
+            pt *= M / rho   # compatible force: A_WPT = sum w V pt, V the particle's own volume (nodes.node_force)
         for sz in range(nv):
             zs, sgz = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
             i, fz = locate(zs, z0, inv_h, nz)

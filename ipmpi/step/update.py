@@ -38,6 +38,61 @@ def _wall(x, u, lo, hi, bc_lo, bc_hi):
     return x, u, gone
 
 
+@njit(cache=True, inline="always")
+def _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, geo, bc, dest, ledger):
+    """Walls and outflow (particles), the new state into f_new, the ledger sums.
+    Returns (is the new state bad, 1 if the particle left by an outflow else 0)."""
+    z1, U1, gone_z = _wall(z1, U1, geo[0], geo[3], bc[0], bc[1])
+    r1, V1, gone_r = _wall(r1, V1, geo[1], geo[4], bc[2], bc[3])
+    f_new[F_Z, k] = z1
+    f_new[F_R, k] = r1
+    f_new[F_U, k] = U1
+    f_new[F_V, k] = V1
+    f_new[F_RHO, k] = rho1
+    f_new[F_E, k] = e1
+    f_new[F_Q, k] = q1
+    f_new[F_M, k] = M
+    bad = not (rho1 > 0.0 and e1 >= 0.0 and math.isfinite(e1) and math.isfinite(U1)
+               and math.isfinite(V1) and math.isfinite(q1))
+    ke = 0.5 * M * (U1 * U1 + V1 * V1)
+    if gone_z or gone_r:
+        dest[k] = LEAVE
+        ledger[L_OUT_MASS] += M
+        ledger[L_OUT_MZ] += M * U1
+        ledger[L_OUT_MR] += M * V1
+        ledger[L_OUT_IE] += M * e1
+        ledger[L_OUT_KE] += ke
+        return bad, 1
+    dest[k] = KEEP
+    ledger[L_MASS] += M
+    ledger[L_MZ] += M * U1
+    ledger[L_MR] += M * V1
+    ledger[L_IE] += M * e1
+    ledger[L_KE] += ke
+    if rho1 < ledger[L_MIN_RHO]:
+        ledger[L_MIN_RHO] = rho1
+    if e1 < ledger[L_MIN_E]:
+        ledger[L_MIN_E] = e1
+    return bad, 0
+
+
+@njit(cache=True, inline="always")
+def viscosity(rho, rho1, c, h, div_q, B, B2):
+    """q1 = -B rho c h div + B2 rho h^2 div^2 where the particle is compressed (seed 3.5, rho mended;
+    METHOD.md 10 for B2), else 0."""
+    if rho1 > rho and div_q < 0.0:
+        return -B * rho * c * h * div_q + B2 * rho * h * h * div_q * div_q
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def reset_ledger(ledger):
+    for s in range(N_SUM):
+        ledger[s] = 0.0
+    ledger[L_MIN_RHO] = np.inf
+    ledger[L_MIN_E] = np.inf
+
+
 @njit(cache=True)
 def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, dt, smooth, B, B2, bc,
                             dest, ledger):
@@ -75,10 +130,7 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
     z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
     inv_h = 1.0 / h
     nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
-    for s in range(N_SUM):
-        ledger[s] = 0.0
-    ledger[L_MIN_RHO] = np.inf
-    ledger[L_MIN_E] = np.inf
+    reset_ledger(ledger)
     nbad = 0
     first_bad = -1
     rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
@@ -156,44 +208,11 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
         e1 = es - pw / rho_a * divV * dt
         # the viscosity sees the compression in the (z, r) plane only: the alpha V/r part of divV is the
         # geometric convergence of an axisymmetric flow, which would heat cold gas long before a shock
-        div_q = dUdz + dVdr
-        if rho1 > rho and div_q < 0.0:
-            q1 = -B * rho * c * h * div_q + B2 * rho * h * h * div_q * div_q
-        else:
-            q1 = 0.0
-        z1, U1, gone_z = _wall(z1, U1, z0, zhi, bc[0], bc[1])
-        r1, V1, gone_r = _wall(r1, V1, r0, rhi, bc[2], bc[3])
-        f_new[F_Z, k] = z1
-        f_new[F_R, k] = r1
-        f_new[F_U, k] = U1
-        f_new[F_V, k] = V1
-        f_new[F_RHO, k] = rho1
-        f_new[F_E, k] = e1
-        f_new[F_Q, k] = q1
-        f_new[F_M, k] = M
-        if not (rho1 > 0.0 and e1 >= 0.0 and math.isfinite(e1) and math.isfinite(U1)
-                and math.isfinite(V1) and math.isfinite(q1)):
+        q1 = viscosity(rho, rho1, c, h, dUdz + dVdr, B, B2)
+        bad, gone = _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, geo, bc, dest, ledger)
+        if bad:
             if nbad == 0:
                 first_bad = k
             nbad += 1
-        ke = 0.5 * M * (U1 * U1 + V1 * V1)
-        if gone_z or gone_r:
-            dest[k] = LEAVE
-            n_leave += 1
-            ledger[L_OUT_MASS] += M
-            ledger[L_OUT_MZ] += M * U1
-            ledger[L_OUT_MR] += M * V1
-            ledger[L_OUT_IE] += M * e1
-            ledger[L_OUT_KE] += ke
-        else:
-            dest[k] = KEEP
-            ledger[L_MASS] += M
-            ledger[L_MZ] += M * U1
-            ledger[L_MR] += M * V1
-            ledger[L_IE] += M * e1
-            ledger[L_KE] += ke
-            if rho1 < ledger[L_MIN_RHO]:
-                ledger[L_MIN_RHO] = rho1
-            if e1 < ledger[L_MIN_E]:
-                ledger[L_MIN_E] = e1
+        n_leave += gone
     return nbad, first_bad, n_leave

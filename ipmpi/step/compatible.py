@@ -1,0 +1,225 @@
+"""The energy-compatible form of the gas step (numerics.force = "compatible"; README "Method notes").
+
+The seed's pair -- the force -grad pt / rho from node pressures sum w pt / sum w
+(3.1)-(3.2), and the work -pt/rho divV dt of each particle (3.5) -- does not
+conserve energy: the work of the force and the particles' pdV differ by
+dt sum pt U . grad(sum w) wherever the particle count per node varies, which
+creates heat in every expansion (the Sedov cores).  Here the force is derived
+from the work instead, so that the two are exact adjoints:
+
+1. particle_to_grid deposits P = sum w V pt (V = M / rho) and the node mass
+   m = sum w M; node_force (nodes.py) gives F = D^T P, D the node divergence
+   (central, one-sided at free nodes, + alpha V/r), and a = F / m.
+2. ``velocity_update``: each particle takes a_p = sum w a (seed 3.4 weights),
+   U1 = Us + dt a_p (Us = U, or the node velocity Ut on a smoothing step, seed
+   3.6), and deposits its momentum M U* with U* = (1 - theta) Us + theta U1.
+3. The node velocity U* = sum w M U* / m (the simulation exchanges it like the
+   node values) and its divergence D U* (``node_divergence``).
+4. ``compatible_update``: divV = sum w (D U*), rho1, e1 = es - pt/rho divV dt,
+   q, the move with U1.
+
+Then sum_p M a_p . U*_p = sum_nodes F . U* = -sum_nodes P (D U*), i.e. the work
+done on the particles equals the pdV they lose, and the kinetic energy's change
+dt M a_p . (Us + U1)/2 differs from it by (theta - 1/2) dt^2 M |a_p|^2, which
+each particle gets back as heat.  On a smoothing step the kinetic energy that
+the averaging removes, Kt - |Ut|^2/2 >= 0, goes to heat as in the seed.  So
+energy is conserved to round-off.  theta = 1 (the divergence of the velocity
+after the step) keeps the pair symplectic (stable to CFL 1); the node velocity
+is a mass average of particle velocities, so a node that a particle barely
+touches does not get a wild velocity from a / m (the instability of taking
+divV from U + dt a at nodes of small mass).
+"""
+import math
+
+from numba import njit
+
+from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
+from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, D_U1, D_V1, FREE, G, N_K, N_RHO, N_U, N_V, VACUUM
+from .footprint import footprint, locate, reflecting, sub_point
+from .nodes import _velocity_derivative
+from .update import _store, reset_ledger, viscosity
+
+
+@njit(cache=True)
+def velocity_update(f, f_new, n, d, nodes, geo, ints, dt, smooth, theta, bc):
+    """U1 = Us - dt * (sum w slot), the slots holding -a (nodes.node_force); f_new gets U1, V1 and the
+    heat-corrected es in its U, V, E rows; d[..., D_U1 / D_V1] collect sum w M U* (see the module)."""
+    z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
+    inv_h = 1.0 / h
+    nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
+    rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
+    nzl, nrl = d.shape[0], d.shape[1]
+    for i in range(nzl):
+        for j in range(nrl):
+            d[i, j, D_U1] = 0.0
+            d[i, j, D_V1] = 0.0
+    for k in range(n):
+        z = f[F_Z, k]
+        r = f[F_R, k]
+        M = f[F_M, k]
+        nv, side = footprint(M, f[F_RHO, k], r, alpha, h)
+        ws = 1.0 / (nv * nv)
+        az = 0.0
+        ar = 0.0
+        Ut = 0.0
+        Vt = 0.0
+        Kt = 0.0
+        for sz in range(nv):
+            zs, sgz = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
+            i, fz = locate(zs, z0, inv_h, nz)
+            li = i - oz
+            for sr in range(nv):
+                rs, sgr = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
+                j, fr = locate(rs, r0, inv_h, nr)
+                lj = j - or_
+                gz = 0.0
+                gr = 0.0
+                uz = 0.0
+                vr = 0.0
+                for a in range(2):
+                    wz = ws * (fz if a == 1 else 1.0 - fz)
+                    for b in range(2):
+                        w = wz * (fr if b == 1 else 1.0 - fr)
+                        ia, jb = li + a, lj + b
+                        gz += w * d[ia, jb, D_DPTDZ]
+                        gr += w * d[ia, jb, D_DPTDR]
+                        uz += w * nodes[ia, jb, N_U]
+                        vr += w * nodes[ia, jb, N_V]
+                        Kt += w * nodes[ia, jb, N_K]
+                az -= sgz * gz
+                ar -= sgr * gr
+                Ut += sgz * uz
+                Vt += sgr * vr
+        e = f[F_E, k]
+        if smooth:
+            Us, Vs = Ut, Vt
+            heat = Kt - 0.5 * (Ut * Ut + Vt * Vt)    # >= 0 but for round-off
+            es = e + heat if heat > 0.0 else e
+        else:
+            Us, Vs = f[F_U, k], f[F_V, k]
+            es = e
+        U1 = Us + dt * az
+        V1 = Vs + dt * ar
+        es += (theta - 0.5) * dt * dt * (az * az + ar * ar)
+        f_new[F_U, k] = U1
+        f_new[F_V, k] = V1
+        f_new[F_E, k] = es
+        # the momentum of U* on the nodes, by the same weights and mirror signs as the force was read
+        Uw = M * ((1.0 - theta) * Us + theta * U1)
+        Vw = M * ((1.0 - theta) * Vs + theta * V1)
+        for sz in range(nv):
+            zs, sgz = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
+            i, fz = locate(zs, z0, inv_h, nz)
+            li = i - oz
+            for sr in range(nv):
+                rs, sgr = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
+                j, fr = locate(rs, r0, inv_h, nr)
+                lj = j - or_
+                for a in range(2):
+                    wz = ws * (fz if a == 1 else 1.0 - fz)
+                    for b in range(2):
+                        w = wz * (fr if b == 1 else 1.0 - fr)
+                        d[li + a, lj + b, D_U1] += w * sgz * Uw
+                        d[li + a, lj + b, D_V1] += w * sgr * Vw
+
+
+@njit(cache=True)
+def remap_velocity(d, nodes):
+    """Node velocity U* = sum w M U* / m into the nodes' U, V slots (N_RHO holds m in this form)."""
+    nz, nr = d.shape[0], d.shape[1]
+    for i in range(nz):
+        for j in range(nr):
+            m = nodes[i, j, N_RHO]
+            if m > 0.0:
+                nodes[i, j, N_U] = d[i, j, D_U1] / m
+                nodes[i, j, N_V] = d[i, j, D_V1] / m
+            else:
+                nodes[i, j, N_U] = 0.0
+                nodes[i, j, N_V] = 0.0
+
+
+@njit(cache=True)
+def node_divergence(nodes, cls, inv_h, d, r_node0, h, alpha):
+    """dU/dz, dV/dr (central, one-sided at free nodes, seed 3.2-3.3) and the hoop part of the node
+    velocity U*'s divergence: (r V)'/r - dV/dr by the same stencil in flux form (dV/dr on the axis) --
+    the operator D whose adjoint node_force applies to P.
+    Returns the largest |dU/dz| + |dV/dr| + |alpha V/r| over the nodes the rank's particles use."""
+    nz, nr = cls.shape
+    max_div = 0.0
+    for i in range(1, nz - 1):
+        for j in range(1, nr - 1):
+            c = cls[i, j]
+            dudz = _velocity_derivative(nodes[i - 1, j, N_U], nodes[i, j, N_U], nodes[i + 1, j, N_U],
+                                        cls[i - 1, j], c, cls[i + 1, j], inv_h)
+            dvdr = _velocity_derivative(nodes[i, j - 1, N_V], nodes[i, j, N_V], nodes[i, j + 1, N_V],
+                                        cls[i, j - 1], c, cls[i, j + 1], inv_h)
+            hoop = 0.0
+            if alpha != 0.0:      # (r V)' / r in flux form (node_force), its limit 2 dV/dr on the axis
+                rj = r_node0 + j * h
+                if rj > 0.5 * h:
+                    hoop = _velocity_derivative((rj - h) * nodes[i, j - 1, N_V], rj * nodes[i, j, N_V],
+                                                (rj + h) * nodes[i, j + 1, N_V], cls[i, j - 1], c, cls[i, j + 1],
+                                                inv_h) / rj - dvdr
+                else:
+                    hoop = dvdr
+            d[i, j, D_DUDZ] = dudz
+            d[i, j, D_DVDR] = dvdr
+            d[i, j, D_HOOP] = hoop
+            if G <= i < nz - G and G <= j < nr - G and c != VACUUM:
+                div = abs(dudz) + abs(dvdr) + abs(hoop)
+                if div > max_div:
+                    max_div = div
+    return max_div
+
+
+@njit(cache=True)
+def compatible_update(f, f_new, mat, n, pres, sound, d, geo, ints, dt, B, B2, bc, dest, ledger):
+    """divV = sum w (D U*), rho1 = rho / (1 + divV dt), e1 = es - (p + q)/rho divV dt, q1, and the move
+    z1 = z + U1 dt with U1, es from velocity_update (in f_new).  Returns as grid_to_particle_update."""
+    z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
+    inv_h = 1.0 / h
+    nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
+    reset_ledger(ledger)
+    nbad = 0
+    first_bad = -1
+    n_leave = 0
+    rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
+    for k in range(n):
+        z = f[F_Z, k]
+        r = f[F_R, k]
+        rho = f[F_RHO, k]
+        M = f[F_M, k]
+        nv, side = footprint(M, rho, r, alpha, h)
+        ws = 1.0 / (nv * nv)
+        dUdz = 0.0
+        dVdr = 0.0
+        hoop = 0.0
+        for sz in range(nv):
+            zs, _ = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
+            i, fz = locate(zs, z0, inv_h, nz)
+            li = i - oz
+            for sr in range(nv):
+                rs, _ = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
+                j, fr = locate(rs, r0, inv_h, nr)
+                lj = j - or_
+                for a in range(2):
+                    wz = ws * (fz if a == 1 else 1.0 - fz)
+                    for b in range(2):
+                        w = wz * (fr if b == 1 else 1.0 - fr)
+                        dUdz += w * d[li + a, lj + b, D_DUDZ]
+                        dVdr += w * d[li + a, lj + b, D_DVDR]
+                        hoop += w * d[li + a, lj + b, D_HOOP]
+        divV = dUdz + dVdr + hoop
+        U1 = f_new[F_U, k]
+        V1 = f_new[F_V, k]
+        es = f_new[F_E, k]
+        rho1 = rho / (1.0 + divV * dt)
+        e1 = es - (pres[k] + f[F_Q, k]) / rho * divV * dt
+        q1 = viscosity(rho, rho1, sound[k], h, dUdz + dVdr, B, B2)
+        bad, gone = _store(f_new, k, z + U1 * dt, r + V1 * dt, U1, V1, rho1, e1, q1, M, geo, bc, dest, ledger)
+        if bad:
+            if nbad == 0:
+                first_bad = k
+            nbad += 1
+        n_leave += gone
+    return nbad, first_bad, n_leave
