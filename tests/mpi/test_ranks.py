@@ -30,8 +30,8 @@ def _compare(a, b):
 
 
 CASES = {
-    "sod": ["sod", "--set", "grid.h=0.005", "--set", "grid.hi=[1.0, 0.05]", "--set", "regions[0].hi=[0.5, 0.05]",
-            "--set", "regions[1].hi=[1.0, 0.05]", "--set", "run.t_end=0.15", "--set", "run.snapshots=0"],
+    "sod": ["sod", "--set", "grid.h=0.005", "--set", "grid.hi=[1.0, 0.06]", "--set", "regions[0].hi=[0.5, 0.06]",
+            "--set", "regions[1].hi=[1.0, 0.06]", "--set", "run.t_end=0.15", "--set", "run.snapshots=0"],
     # gas expanding into vacuum with particle splitting: children migrate across rank boundaries
     "vacuum": ["vacuum_expansion", "--set", "run.snapshots=0"],
     "sedov": ["sedov_cylindrical", "--set", "grid.h=0.02", "--set", "regions[1].hi=[0.04, 0.04]",

@@ -58,7 +58,9 @@ def test_restart_on_another_rank_count(tmp_path, warm_cache, before, after):
     run_ipmpi(SEDOV + ["--set", "run.max_steps=100", "--set", "grid.decomposition=slab", "--out", part,
                        "--restart", tmp_path / "part.chk000000050.h5"], ranks=after, check=0)
     d, dt = _diff(full, part)
-    assert d < 1e-10 and dt == 0.0
+    # the time too agrees to round-off only: the |divV| dt limit (active in the blast's first steps) reads
+    # node sums, whose order of summation depends on the ranks
+    assert d < 1e-10 and abs(dt) < 1e-12
 
 
 def test_checkpoints_by_time_keep_the_newest(tmp_path, warm_cache):

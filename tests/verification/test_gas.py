@@ -37,19 +37,24 @@ def test_sedov_cylindrical_shock_radius(tmp_path, warm_cache):
     out = tmp_path / "sedov.h5"
     run_ipmpi(["sedov_cylindrical", "--out", out, "--quiet"], check=0)
     m = sedov_measures(out)
-    # measured: the shock (half height of the density jump) 3.3% inside the exact radius at h = 0.01
-    assert abs(m["R_error"]) < 0.045, m
-    assert 3.0 < m["peak_rho"] < 6.0, m
+    # measured: the shock (half height of the density jump) 0.55% outside the exact radius at h = 0.01
+    # (the compatible force with splitting; the issue asks for 3%)
+    assert abs(m["R_error"]) < 0.015, m
+    assert 4.0 < m["peak_rho"] < 6.0, m       # measured 4.47
     c = conservation(out)
-    assert abs(c["mass_drift"]) < 1e-13
+    assert abs(c["mass_drift"]) < 1e-12       # splitting halves masses exactly; the sums' round-off is 3e-13
+    assert abs(c["energy_drift_max"]) < 1e-11, c     # the compatible form conserves energy (seen 1.6e-12)
 
 
 def test_sedov_spherical_shock_radius(tmp_path, warm_cache):
     out = tmp_path / "sedov_sph.h5"
     run_ipmpi(["sedov_spherical", "--out", out, "--quiet"], check=0)
     m = sedov_measures(out)
-    # measured: 4.1% inside the exact radius at h = 0.01
-    assert abs(m["R_error"]) < 0.055, m
+    # measured: 1.7% outside the exact radius at h = 0.01 (+4.5% with the blast in 2 x 2 cells, whose hot light particles on the axis cut dt fivefold)
+    assert abs(m["R_error"]) < 0.025, m
+    assert 2.6 < m["peak_rho"] < 6.0, m       # measured 3.06
+    c = conservation(out)
+    assert abs(c["energy_drift_max"]) < 1e-11, c
 
 
 @pytest.mark.parametrize("scene, exact, tol", [("noh_planar", 4.0, 0.12), ("noh_cylindrical", 16.0, 0.12),

@@ -91,12 +91,16 @@ TOLERANCES = [
     ("woodward_colella", 100, "L1_rho", 0.51, 0.464),  # against our own 6400-cell run
     ("woodward_colella", 200, "L1_rho", 0.44, 0.396),
     ("woodward_colella", 200, "abs:dx_left_shock", 6.0, 4.38),
-    ("sedov_cylindrical", 40, "abs:R_error", 0.035, 0.0276),
-    ("sedov_cylindrical", 40, "L1_rho", 0.28, 0.257),
-    ("sedov_cylindrical", 40, "peak_rho", ">=2.9", 3.20),   # exact 6
-    ("sedov_spherical", 40, "abs:R_error", 0.025, -0.0165),
-    ("sedov_spherical", 40, "L1_rho", 0.30, 0.274),
-    ("sedov_spherical", 40, "peak_rho", ">=1.95", 2.18),
+    # Sedov (compatible force): energy conserved to round-off, the radius within about 1% (cylindrical)
+    # and converging from 4% (spherical, 15 to 40 cells: +4.1, +4.0, +3.4, +2.6%)
+    ("sedov_cylindrical", 40, "abs:R_error", 0.015, 0.0046),
+    ("sedov_cylindrical", 40, "L1_rho", 0.21, 0.184),
+    ("sedov_cylindrical", 40, "peak_rho", ">=3.3", 3.51),   # exact 6
+    ("sedov_cylindrical", 40, "abs:energy_drift", 1e-11, 1.5e-13),
+    ("sedov_spherical", 40, "abs:R_error", 0.035, 0.0258),
+    ("sedov_spherical", 40, "L1_rho", 0.22, 0.196),
+    ("sedov_spherical", 40, "peak_rho", ">=2.6", 2.78),
+    ("sedov_spherical", 40, "abs:energy_drift", 1e-11, 1.8e-15),
     ("noh_planar", 200, "abs:rho_error", 0.12, 0.099),
     ("noh_planar", 400, "abs:rho_error", 0.17, 0.144),  # grows with resolution: 4.40 at 200, 4.58 at 400
     ("noh_planar", 400, "abs:R_rel_error", 0.07, -0.046),
