@@ -134,6 +134,7 @@ class Simulation:
         smooth = self.smooth_every > 0 and (self.step_count + 1) % self.smooth_every == 0
         if self.dest.size < P.capacity:
             self.dest = np.zeros(P.capacity, dtype=np.int8)
+        dt_asked = dt
         if self.compat:
             dt, nbad, first, n_leave = self._compatible_update(dt, smooth, r_node0)
         else:
@@ -150,6 +151,8 @@ class Simulation:
                 P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.nodes, self.geo, self.ints, dt, smooth,
                 self.B, self.B2, self.bc, self.dest, self.local)
         T.lap(S_UPDATE)
+        if dt < dt_asked and dt < 1e-12 * max(s.t_end, 1e-300):     # the |divV| dt limit shortened it to nothing
+            raise Breakdown(f"the time step vanished (dt = {dt:.3e}, shortened by the |divV| dt limit)")
         sums = dom.sum_array(np.concatenate([self.local[:N_SUM], [nbad, P.n - n_leave]]))
         T.lap(S_RED)
         if sums[N_SUM] > 0:

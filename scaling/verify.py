@@ -843,13 +843,13 @@ NOTES = """\
 What limits the missed targets (observed in the default run of this driver; the numbers are in the case
 tables below and may move when the engine changes - regenerate):
 
-- **Sedov shock radius.** The error grows with resolution instead of shrinking: cylindrical +4.3%, +0.4%,
-  -2.0%, -3.3% at 30, 60, 90, 120 cells (a first default run had -6.3% at 240), spherical -0.2%, -2.6%,
-  -3.4%, -4.1%. The total energy is not conserved: +8 to +10% (cylindrical) and -13 to -16% (spherical) at
-  t = 1 (column energy drift). With R ~ E^(1/(j+2)), -13% energy accounts for -2.8% of the spherical
-  radius; the cylindrical run gains energy yet its shock lags, so energy alone does not explain it.
-  The peak density is 2-4 against the exact 6 (the shell is a few cells thick), and L1(rho) does not
-  converge (0.15 - 0.3 at every size).
+- **Sedov shock radius.** The Sedov scenes run the energy-compatible force with particle splitting
+  (README Method note 9). The total energy is conserved to round-off (column energy drift, 1e-12 or
+  less). Cylindrical: -0.04%, +0.5%, +0.6%, +0.6% at 30, 60, 90, 120 cells; spherical: +3.4%, +2.2%,
+  +2.0%, +1.7%, still converging. The spherical shock is wider (peak density 2.4 - 3.1 against the
+  cylindrical 3.5 - 4.5, exact 6): its hottest particles, light ones beside the axis, hold the time step
+  about 2.6 times shorter, so smoothing (every 5 steps) acts that much more often per unit time.
+  L1(rho) now falls with resolution (cylindrical 0.23 to 0.094, spherical 0.21 to 0.14).
 - **Noh post-shock density.** Spherical converges and meets 5% at 400 cells (-44%, -22%, -6%, +2%).
   Cylindrical passes through the exact value and overshoots (-19%, -3%, +7%, +12% from 50 to 400 cells).
   Planar settles at 4.53 (+13%) from 400 cells on and does not converge. The energy falls by 5-20% in all

@@ -45,12 +45,17 @@ def measure(scene, path):
             f"({100 * m['front_error']:+.1f}% of the fan), L1(rho) {m['L1']['rho']:.2e}")
 
 
+def _pct(x, sign):
+    """A drift in percent, or in plain numbers where it is round-off."""
+    return f"{x:{sign}.1e}" if abs(x) < 1e-6 else f"{100 * x:{sign}.1f}%"
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--ranks", type=int, default=1)
     a = ap.parse_args()
     lines = [f"Every embedded scene at its default resolution, {a.ranks} rank(s); `python scaling/verify_scenes.py`", "",
-             "| scene | particles | steps | wall s | against the exact solution | energy drift (end / largest) |",
+             "| scene | particles (start / end) | steps | wall s | against the exact solution | energy drift (end / largest) |",
              "|---|---:|---:|---:|---|---:|"]
     with tempfile.TemporaryDirectory() as tmp:
         for scene in SCENES:
@@ -60,10 +65,10 @@ def main():
             proc = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
             wall = time.time() - t0
             status = "" if proc.returncode == 0 else f" (exit {proc.returncode})"
-            _, _, parts = read_snapshot(out, 0)
+            n0, n1 = read_snapshot(out, 0)[2]["id"].size, read_snapshot(out, -1)[2]["id"].size
             c = conservation(out)
-            lines.append(f"| {scene}{status} | {parts['id'].size} | {c['steps']} | {wall:.1f} | {measure(scene, out)} | "
-                         f"{100 * c['energy_drift']:+.1f}% / {100 * c['energy_drift_max']:.1f}% |")
+            lines.append(f"| {scene}{status} | {n0} / {n1} | {c['steps']} | {wall:.1f} | {measure(scene, out)} | "
+                         f"{_pct(c['energy_drift'], '+')} / {_pct(c['energy_drift_max'], '')} |")
             print(lines[-1], flush=True)
     res = ROOT / "scaling" / "results"
     res.mkdir(parents=True, exist_ok=True)

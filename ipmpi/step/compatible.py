@@ -1,4 +1,4 @@
-"""The energy-compatible form of the gas step (numerics.force = "compatible"; README "Method notes").
+"""The energy-compatible form of the gas step (numerics.force = "compatible"; README Method note 9).
 
 The seed's pair -- the force -grad pt / rho from node pressures sum w pt / sum w
 (3.1)-(3.2), and the work -pt/rho divV dt of each particle (3.5) -- does not

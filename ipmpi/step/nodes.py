@@ -224,17 +224,17 @@ def _velocity_coefficients(cm, c, cp, inv_h):
 
 @njit(cache=True)
 def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
-    """Node acceleration compatible with the particles' pdV work (METHOD.md 10, README "Method notes").
+    """Node acceleration compatible with the particles' pdV work (step/compatible.py; README Method note 9).
 
     With P = sum w V pt on the nodes (particle_to_grid, compatible mode) the particles' work in a step
-    is -dt sum_nodes P (D . U*), D the node divergence of velocity_divergence (central, one-sided at free
-    nodes, + alpha V/r).  The force that does exactly this work is the adjoint F = D^T P:
+    is -dt sum_nodes P (D . U*), D the node divergence of compatible.node_divergence (central, one-sided
+    at free nodes as in seed 3.3, + the hoop term).  The force that does exactly this work is the adjoint F = D^T P:
         F_z[i, j] = sum over i' = i-1, i, i+1 of P[i', j] * (weight of U[i, j] in dU/dz at [i', j]),
     likewise F_r, with the radial divergence in flux form (r V)' / r in axisymmetric geometry; a = F / m,
     m = sum w M.  The flux form makes F vanish in a gas at rest at uniform pressure also beside the
     axis (with dV/dr + V/r it pushed the nodes next to the axis outward by p h^2 / 2).
     In the interior F = -(P[i+1] - P[i-1]) / 2h, the seed's central gradient of a pressure sum.
-    Stores -a in the pressure-gradient slots (the update then does U1 = U - dt * slot).
+    Stores -a in the pressure-gradient slots (compatible.velocity_update reads them).
     bnd: local index of the [z_lo, z_hi, r_lo, r_hi] physical boundary nodes, -1 where the rank has none.
     """
     nz, nr = cls.shape
@@ -242,8 +242,7 @@ def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
         for j in range(nr):
             d[i, j, D_DPTDZ] = 0.0
             d[i, j, D_DPTDR] = 0.0
-    # z: lines of constant j
-    for axis in range(2):
+    for axis in range(2):      # axis 0: F_z along lines of constant r; axis 1: F_r
         n_line = nz if axis == 0 else nr
         n_t = nr if axis == 0 else nz
         b_lo, b_hi = bnd[2 * axis], bnd[2 * axis + 1]
@@ -295,36 +294,17 @@ def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
             else:
                 d[i, j, D_DPTDZ] = 0.0
                 d[i, j, D_DPTDR] = 0.0
-    # walls and the axis: no normal acceleration on the boundary nodes; the ghosts beyond mirror
-    # (or, at an outflow, extrapolate) so that the node velocity after the step is filled as the nodes are
+    # walls and the axis: no normal acceleration on the boundary nodes, whose normal velocity is held at 0
+    # (fill_boundary_ghosts); then sum_p M a_p . U*_p = sum_nodes F . U* holds there too
     for axis in range(2):
-        n_line = nz if axis == 0 else nr
         n_t = nr if axis == 0 else nz
         slot = D_DPTDZ if axis == 0 else D_DPTDR
         for side in range(2):
             b = bnd[2 * axis + side]
-            if b < 0:
+            if b < 0 or bc[2 * axis + side] == BC_OUTFLOW:
                 continue
-            sg = -1 if side == 0 else 1
-            kind = bc[2 * axis + side]
             for t in range(n_t):
-                for g in range(1, G + 1):
-                    dst, src = b + sg * g, b - sg * g
-                    if dst < 0 or dst >= n_line or src < 0 or src >= n_line:
-                        continue
-                    for s2 in (D_DPTDZ, D_DPTDR):
-                        if axis == 0:
-                            if kind == BC_OUTFLOW:
-                                d[dst, t, s2] = 2.0 * d[dst - sg, t, s2] - d[dst - 2 * sg, t, s2]
-                            else:
-                                d[dst, t, s2] = d[src, t, s2] * (-1.0 if s2 == slot else 1.0)
-                        else:
-                            if kind == BC_OUTFLOW:
-                                d[t, dst, s2] = 2.0 * d[t, dst - sg, s2] - d[t, dst - 2 * sg, s2]
-                            else:
-                                d[t, dst, s2] = d[t, src, s2] * (-1.0 if s2 == slot else 1.0)
-                if kind != BC_OUTFLOW:
-                    if axis == 0:
-                        d[b, t, slot] = 0.0
-                    else:
-                        d[t, b, slot] = 0.0
+                if axis == 0:
+                    d[b, t, slot] = 0.0
+                else:
+                    d[t, b, slot] = 0.0

@@ -151,3 +151,130 @@ def test_quadrant_with_symmetry_walls_equals_the_full_plane(tmp_path):
     assert ((A > 1.5625 * 0.02 ** 2) & (np.minimum(quad[F_Z], quad[F_R]) < 0.5 * np.sqrt(A))).sum() > 5
     for fld in (F_Z, F_R, F_U, F_V, F_RHO, F_E):
         np.testing.assert_allclose(quad[fld], full[fld], rtol=0, atol=1e-11 * np.abs(full[fld]).max())
+
+
+@pytest.mark.parametrize("alpha", [0.0, 1.0])
+@pytest.mark.parametrize("kinds", [("wall", "wall"), ("outflow", "wall")])
+def test_compatible_force_is_the_adjoint_of_the_node_divergence(alpha, kinds):
+    """sum F . U = sum P (D U) for any node pressures P and velocities U: the force of the compatible
+    form does exactly the work that the particles' pdV takes (step/compatible.py), with free and vacuum
+    nodes, walls, the axis (alpha = 1: r_lo is the axis) and an outflow boundary (z_lo)."""
+    from ipmpi.deck import BC_WALL
+    from ipmpi.step import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, N_ACC, N_MASK, N_NODE, N_PT, N_RHO, N_U, N_V
+    from ipmpi.step.compatible import node_divergence
+    from ipmpi.step.nodes import classify_nodes, node_force
+    rng = np.random.default_rng(3)
+    n, h = 24, 0.1
+    bnd = np.array([G, n - 1 - G, G, n - 1 - G])
+    kz = BC_OUTFLOW if kinds[0] == "outflow" else BC_WALL
+    bc = np.array([kz, BC_WALL, BC_WALL, BC_WALL])
+    real = np.zeros((n, n), bool)
+    real[G:n - G, G:n - G] = True
+    nodes = np.zeros((n, n, N_NODE))
+    mask = real & (rng.random((n, n)) > 0.15)          # holes: vacuum and free nodes inside
+    lo, hi = G, n - 1 - G
+    m = mask.astype(float)
+    for g in range(1, G + 1):                          # material sets copied to the ghosts, as in the code
+        m[lo - g] = m[lo] if kz == BC_OUTFLOW else m[lo + g]
+        m[hi + g] = m[hi - g]
+    for g in range(1, G + 1):
+        m[:, lo - g] = m[:, lo + g]
+        m[:, hi + g] = m[:, hi - g]
+    nodes[..., N_MASK] = m
+    cls = np.zeros((n, n), dtype=np.int8)
+    classify_nodes(nodes, cls, True)
+    assert (cls == FREE).sum() > 20 and (cls[real] == VACUUM).sum() > 20
+    P = rng.random((n, n)) * mask
+    nodes[..., N_PT] = P
+    nodes[..., N_RHO] = 1.0                             # unit node mass: the slots hold -F
+    U = rng.standard_normal((n, n, 2)) * real[..., None]
+    U[hi, :, 0] = 0.0
+    U[:, lo, 1] = 0.0
+    U[:, hi, 1] = 0.0
+    if kz == BC_WALL:
+        U[lo, :, 0] = 0.0
+    for g in range(1, G + 1):                          # the ghosts, as forward_exchange fills them
+        U[lo - g] = 2 * U[lo - g + 1] - U[lo - g + 2] if kz == BC_OUTFLOW else U[lo + g] * [-1, 1]
+        U[hi + g] = U[hi - g] * [-1, 1]
+        U[:, lo - g] = U[:, lo + g] * [1, -1]
+        U[:, hi + g] = U[:, hi - g] * [1, -1]
+    nodes[..., N_U], nodes[..., N_V] = U[..., 0], U[..., 1]
+    d = np.zeros((n, n, N_ACC))
+    r_node0 = -G * h                                    # r = 0 on the r_lo boundary nodes
+    node_force(nodes, cls, d, 1 / h, r_node0, h, alpha, bnd, bc)
+    node_divergence(nodes, cls, 1 / h, d, r_node0, h, alpha)
+    work = -np.sum(d[..., D_DPTDZ][real] * U[..., 0][real] + d[..., D_DPTDR][real] * U[..., 1][real])
+    pdv = np.sum((P * (d[..., D_DUDZ] + d[..., D_DVDR] + d[..., D_HOOP]))[real])
+    assert abs(work - pdv) < 1e-12 * np.sum(np.abs(P)) / h
+    assert abs(pdv) > 1.0                                # not trivially zero
+
+
+COMPAT_BOX = """[run]
+t_end = 0.3
+snapshots = 0
+[grid]
+geometry = "{geometry}"
+lo = [0.0, 0.0]
+hi = [1.0, 1.0]
+h = 0.025
+[boundary]
+r_lo = "{r_lo}"
+[numerics]
+force = "compatible"
+[materials.gas]
+eos = "ideal_gas"
+gamma = 1.4
+[[regions]]
+material = "gas"
+shape = "box"
+lo = [0.0, 0.0]
+hi = [0.6, 1.0]
+rho = 0.125
+p = 0.1
+[[regions]]
+material = "gas"
+shape = "box"
+lo = [0.0, 0.0]
+hi = [0.3, 0.4]
+rho = 1.0
+p = 1.0
+"""
+
+
+@pytest.mark.parametrize("geometry, r_lo", [("planar", "wall"), ("axisymmetric", "axis")])
+def test_compatible_step_conserves_energy_to_round_off(tmp_path, geometry, r_lo):
+    """A hot box inside cold gas that also expands into the empty right part of a closed box (shock,
+    rarefaction, free surface, walls, the axis; smoothing every 5 steps): total energy to round-off.
+    The seed's force on the same deck drifts by 1e-3 (planar) to 1e-2 (axisymmetric)."""
+    deck = tmp_path / "box.toml"
+    deck.write_text(COMPAT_BOX.format(geometry=geometry, r_lo=r_lo))
+    for force, bound in (("compatible", 1e-12), ("seed", None)):
+        sim = Simulation(load_deck(str(deck), [f"numerics.force={force}"]), MPI.COMM_SELF)
+        E = []
+        while sim.t < 0.3 - 1e-12:
+            sim.advance(0.3)
+            E.append(sim.ledger.rows[-1][9])
+        drift = max(abs(x / E[0] - 1.0) for x in E)
+        if bound is not None:
+            assert len(E) > 50 and drift < bound, drift
+        else:
+            assert drift > 1e-4, drift          # the comparison is not vacuous: the seed's pair does drift
+
+
+def test_compatible_uniform_gas_at_rest_stays_at_rest(tmp_path):
+    """Planar: uniform pressure exerts no net force on any node, also at the walls (to round-off).
+    (Axisymmetric it does not quite: see README "What falls short".)"""
+    deck = tmp_path / "rest.toml"
+    deck.write_text(COMPAT_BOX.format(geometry="planar", r_lo="wall").split("[[regions]]")[0] + """[[regions]]
+material = "gas"
+shape = "box"
+lo = [0.0, 0.0]
+hi = [1.0, 1.0]
+rho = 1.0
+p = 1.0
+""")
+    sim = Simulation(load_deck(str(deck)), MPI.COMM_SELF)
+    for _ in range(20):
+        sim.advance(1.0)
+    P = sim.P
+    assert np.abs(P.f[F_U, :P.n]).max() < 1e-12 and np.abs(P.f[F_RHO, :P.n] - 1).max() < 1e-12
