@@ -44,11 +44,15 @@ RATE = re.compile(r"\(([0-9.e+]+) particle-steps/s per rank in the steps, ([0-9.
 T_REACHED = re.compile(r"steps to t = (\S+) in")
 
 
-def deck_args(n_particles, steps, out):
+def deck_args(n_particles, steps, out, force="seed"):
+    """The Sedov scene at one particle per cell, with the seed's force (the default engine, no splitting)
+    or with the scene's own compatible force and splitting (README Method note 9)."""
     cells = int(round(n_particles ** 0.5))
     h = 1.2 / cells
+    numerics = ["--set", "numerics.force=seed", "--set", "numerics.split_area=0"] if force == "seed" else []
     return ["sedov_cylindrical", "--set", f"grid.h={h!r}", "--set", f"regions[1].hi=[{2 * h!r}, {2 * h!r}]",
-            "--set", f"run.max_steps={steps}", "--set", "run.snapshots=0", "--out", out, "--quiet"], cells * cells
+            "--set", f"run.max_steps={steps}", "--set", "run.snapshots=0", "--out", out, "--quiet"] + numerics, \
+        cells * cells
 
 
 # a fresh Python process per run reports the peak resident memory of its largest child (a rank)
@@ -130,6 +134,13 @@ def main():
     out["rate_2ranks_per_core"] = r2["rate_per_rank"]
     out["efficiency_1_to_2"] = r2["rate_per_rank"] / r1["rate_per_rank"]
     out["snapshot_seconds_1rank"] = r1["io_seconds"]
+    # the compatible force, as the Sedov scenes run it (splitting on; the particle count grows a little)
+    cargs, _ = deck_args(a.particles, a.steps, str(tmp / "compat.h5"), force="compatible")
+    run(cargs, 1)
+    c1 = max((run(cargs, 1) for _ in range(a.repeat)), key=lambda r: r["rate_per_rank"])
+    c2 = max((run(cargs, 2) for _ in range(a.repeat)), key=lambda r: r["rate_per_rank"])
+    out["compatible_rate_1rank_per_core"] = c1["rate_per_rank"]
+    out["compatible_rate_2ranks_per_core"] = c2["rate_per_rank"]
     # snapshot writing (parallel I/O): separate runs, so the figures above are measured as before
     for ranks in (1, 2):
         f = io_figures(args, r1["t_reached"], ranks, tmp / "bench.h5")
@@ -146,10 +157,13 @@ def main():
     shutil.rmtree(tmp, ignore_errors=True)
     out["load_average_start"], out["load_average_end"] = load_start, os.getloadavg()[0]
     out["cores"] = os.cpu_count()
-    print(f"particles                          {n}  (Sedov, cylindrical, 1 particle per cell, {a.steps} steps)")
+    print(f"particles                          {n}  (Sedov, cylindrical, 1 particle per cell, {a.steps} steps, "
+          f"the seed's force)")
     print(f"particle-steps/s per core, 1 rank  {out['rate_1rank_per_core']:.3e}  (fastest of {a.repeat} runs, also below)")
     print(f"particle-steps/s per core, 2 ranks {out['rate_2ranks_per_core']:.3e}")
     print(f"parallel efficiency 1 -> 2 ranks   {100 * out['efficiency_1_to_2']:.1f} %")
+    print(f"compatible force (Sedov scenes)    {out['compatible_rate_1rank_per_core']:.3e} on 1 rank, "
+          f"{out['compatible_rate_2ranks_per_core']:.3e} per core on 2 ranks")
     print(f"resident memory per particle       {out['rss_bytes_per_particle_marginal']:.0f} B marginal, "
           f"{out['rss_bytes_per_particle_total']:.0f} B with the fixed Python/numba/MPI footprint")
     print(f"numba compile time (cold cache)    {out['compile_seconds']:.1f} s")
