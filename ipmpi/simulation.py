@@ -38,13 +38,14 @@ class Simulation:
             P.f[:, :n], P.ids[:n], P.mat[:n], P.n = state.f, state.ids, state.mat, n
             if not state.same_layout:
                 redistribute(dom, P, setup)   # another rank count or decomposition: by position
+        self.compat = setup.deck.numerics.force == "compatible"
         self._allocate_grid()
         self.dest = np.zeros(self.P.capacity, dtype=np.int8)
         self.ledger = Ledger()
         num = setup.deck.numerics
         self.cfl, self.B, self.B2 = num.cfl, num.viscosity, num.viscosity2
         self.smooth_every, self.divv_limit = num.smooth_every, num.divv_limit
-        self.compat, self.theta = num.force == "compatible", num.theta
+        self.theta = num.theta
         self.split_area, self.split_gen = num.split_area, num.split_generations
         b = setup.bc
         self.bc = np.array([b["z_lo"], b["z_hi"], b["r_lo"], b["r_hi"]], dtype=np.int64)
@@ -79,6 +80,7 @@ class Simulation:
         self.nodes = np.zeros(dom.shape + (N_NODE,))
         self.cls = np.zeros(dom.shape, dtype=np.int8)
         self.no_mask = np.zeros(dom.shape, dtype=np.int32)    # the second deposit (compatible form) has no materials
+        self.uv_before = np.zeros(dom.shape + (2,)) if self.compat else None   # node U, V before a try
         # [nz, nr, oz, or_]: the global node index of local node 0
         self.ints = np.array([self.setup.nz, self.setup.nr, dom.oz, dom.or_], dtype=np.int64)
         # local node index of the physical boundaries [z_lo, z_hi, r_lo, r_hi] on this rank, -1 if not here
@@ -190,7 +192,7 @@ class Simulation:
         """The energy-compatible step (step/compatible.py): velocities, their momentum on the nodes
         (exchanged as the first deposit), the divergence of that node velocity, the rest of the update."""
         s, dom, P, T = self.setup, self.dom, self.P, self.timings
-        uv_before = self.nodes[..., N_U:N_V + 1].copy()
+        np.copyto(self.uv_before, self.nodes[..., N_U:N_V + 1])     # for a retry with a shorter dt
         for _ in range(8):
             velocity_update(P.f, P.f_new, P.n, self.acc, self.nodes, self.geo, self.ints, dt, smooth, self.theta,
                             self.bc)
@@ -208,7 +210,7 @@ class Simulation:
                 break
             # |divV| dt stays within the limit: a shorter step, from the node values before this try
             dt *= self.divv_limit / (div1 * dt)
-            self.nodes[..., N_U:N_V + 1] = uv_before
+            self.nodes[..., N_U:N_V + 1] = self.uv_before
         return (dt,) + compatible_update(P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.geo, self.ints, dt,
                                          self.B, self.B2, self.bc, self.dest, self.local)
 

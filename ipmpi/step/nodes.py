@@ -222,6 +222,28 @@ def _velocity_coefficients(cm, c, cp, inv_h):
     return 0.0, 0.0, 0.0
 
 
+@njit(cache=True, inline="always")
+def _adjoint_weight(cm, c0, cp, s, kk, b_lo, b_hi, inv_h, fm, f0, fp):
+    """The weight of A[kk - s] in the derivative at node kk (_velocity_coefficients, each times its
+    factor f), with the ghost beyond a physical boundary at kk written out: A[b-1] = -A[b+1] (wall,
+    axis) or 2 A[b] - A[b+1] (outflow), and likewise at the high side."""
+    am, a0, ap = _velocity_coefficients(cm, c0, cp, inv_h)
+    am *= fm
+    a0 *= f0
+    ap *= fp
+    if kk == b_lo:
+        ap, a0 = ap - am, a0 + 2.0 * am
+        am = 0.0
+    elif kk == b_hi:
+        am, a0 = am - ap, a0 + 2.0 * ap
+        ap = 0.0
+    if s == -1:
+        return ap
+    if s == 0:
+        return a0
+    return am
+
+
 @njit(cache=True)
 def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
     """Node acceleration compatible with the particles' pdV work (step/compatible.py; README Method note 9).
@@ -238,62 +260,54 @@ def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
     bnd: local index of the [z_lo, z_hi, r_lo, r_hi] physical boundary nodes, -1 where the rank has none.
     """
     nz, nr = cls.shape
+    bz_lo, bz_hi, br_lo, br_hi = bnd[0], bnd[1], bnd[2], bnd[3]
+    # one pass, rows in memory order (the lines-per-axis form was 8x slower: strided along z)
     for i in range(nz):
         for j in range(nr):
-            d[i, j, D_DPTDZ] = 0.0
-            d[i, j, D_DPTDR] = 0.0
-    for axis in range(2):      # axis 0: F_z along lines of constant r; axis 1: F_r
-        n_line = nz if axis == 0 else nr
-        n_t = nr if axis == 0 else nz
-        b_lo, b_hi = bnd[2 * axis], bnd[2 * axis + 1]
-        slot = D_DPTDZ if axis == 0 else D_DPTDR
-        for t in range(n_t):
-            for k in range(2, n_line - 2):
-                F = 0.0
-                for s in range(-1, 2):
-                    kk = k + s
-                    if b_lo >= 0 and kk < b_lo:
-                        continue       # ghosts beyond a physical boundary do no work (no particle uses them)
-                    if b_hi >= 0 and kk > b_hi:
-                        continue
-                    if axis == 0:
-                        Pk = nodes[kk, t, N_PT]
-                        cm, c0, cp = cls[kk - 1, t], cls[kk, t], cls[kk + 1, t]
-                    else:
-                        Pk = nodes[t, kk, N_PT]
-                        cm, c0, cp = cls[t, kk - 1], cls[t, kk], cls[t, kk + 1]
-                    if Pk == 0.0:
-                        continue
-                    am, a0, ap = _velocity_coefficients(cm, c0, cp, inv_h)
-                    if axis == 1 and alpha != 0.0:
-                        # the radial divergence in flux form, (r V)' / r, and 2 dV/dr on the axis (node_divergence)
-                        rkk = r_node0 + kk * h
-                        if rkk < 0.5 * h:
-                            am, a0, ap = 2.0 * am, 2.0 * a0, 2.0 * ap
-                        else:
-                            am, ap = am * (rkk - h) / rkk, ap * (rkk + h) / rkk
-                    if kk == b_lo:      # A[b-1] = -A[b+1] (wall, axis) or 2 A[b] - A[b+1] (outflow)
-                        ap, a0 = ap - am, a0 + 2.0 * am
-                        am = 0.0
-                    elif kk == b_hi:
-                        am, a0 = am - ap, a0 + 2.0 * ap
-                        ap = 0.0
-                    wgt = ap if s == -1 else (a0 if s == 0 else am)
-                    F += Pk * wgt
-                if axis == 0:
-                    d[k, t, slot] = F
-                else:
-                    d[t, k, slot] = F
-    # a = F / m, stored as -a
-    for i in range(nz):
-        for j in range(nr):
-            m = nodes[i, j, N_RHO]      # node mass, see node_values (compatible mode)
-            if m > 0.0:
-                d[i, j, D_DPTDZ] = -d[i, j, D_DPTDZ] / m
-                d[i, j, D_DPTDR] = -d[i, j, D_DPTDR] / m
-            else:
+            Fz = 0.0
+            Fr = 0.0
+            m = nodes[i, j, N_RHO]       # node mass, see node_values (compatible mode)
+            if not (2 <= i < nz - 2 and 2 <= j < nr - 2 and m > 0.0):
                 d[i, j, D_DPTDZ] = 0.0
                 d[i, j, D_DPTDR] = 0.0
+                continue
+            # the common case: no free node, no physical boundary and not the axis in the stencil (central weights)
+            if (cls[i - 1, j] != FREE and cls[i, j] != FREE and cls[i + 1, j] != FREE and cls[i, j - 1] != FREE
+                    and cls[i, j + 1] != FREE and i - 1 > bz_lo and (bz_hi < 0 or i + 1 < bz_hi)
+                    and j - 1 > br_lo and (br_hi < 0 or j + 1 < br_hi)
+                    and (alpha == 0.0 or r_node0 + (j - 1) * h > 0.5 * h)):
+                Fz = 0.5 * inv_h * (nodes[i - 1, j, N_PT] - nodes[i + 1, j, N_PT])
+                if alpha != 0.0:
+                    rj = r_node0 + j * h
+                    Fr = 0.5 * inv_h * rj * (nodes[i, j - 1, N_PT] / (rj - h) - nodes[i, j + 1, N_PT] / (rj + h))
+                else:
+                    Fr = 0.5 * inv_h * (nodes[i, j - 1, N_PT] - nodes[i, j + 1, N_PT])
+                d[i, j, D_DPTDZ] = -Fz / m
+                d[i, j, D_DPTDR] = -Fr / m
+                continue
+            for s in range(-1, 2):
+                # F_z: the weight of U[i, j] in dU/dz at [i + s, j]
+                kk = i + s
+                Pk = nodes[kk, j, N_PT]
+                if Pk != 0.0 and not (bz_lo >= 0 and kk < bz_lo) and not (bz_hi >= 0 and kk > bz_hi):
+                    Fz += Pk * _adjoint_weight(cls[kk - 1, j], cls[kk, j], cls[kk + 1, j], s, kk, bz_lo, bz_hi,
+                                               inv_h, 1.0, 1.0, 1.0)
+                # F_r: the weight of V[i, j] in the radial part of the divergence at [i, j + s]
+                kk = j + s
+                Pk = nodes[i, kk, N_PT]
+                if Pk != 0.0 and not (br_lo >= 0 and kk < br_lo) and not (br_hi >= 0 and kk > br_hi):
+                    fm, f0, fp = 1.0, 1.0, 1.0
+                    if alpha != 0.0:
+                        # flux form (r V)' / r, and 2 dV/dr on the axis (compatible.node_divergence)
+                        rkk = r_node0 + kk * h
+                        if rkk < 0.5 * h:
+                            fm, f0, fp = 2.0, 2.0, 2.0
+                        else:
+                            fm, fp = (rkk - h) / rkk, (rkk + h) / rkk
+                    Fr += Pk * _adjoint_weight(cls[i, kk - 1], cls[i, kk], cls[i, kk + 1], s, kk, br_lo, br_hi,
+                                               inv_h, fm, f0, fp)
+            d[i, j, D_DPTDZ] = -Fz / m       # stored as -a
+            d[i, j, D_DPTDR] = -Fr / m
     # walls and the axis: no normal acceleration on the boundary nodes, whose normal velocity is held at 0
     # (fill_boundary_ghosts); then sum_p M a_p . U*_p = sum_nodes F . U* holds there too
     for axis in range(2):
