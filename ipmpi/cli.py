@@ -140,7 +140,10 @@ def describe_setup(setup, dims, size):
     lines.append("particles   " + ", ".join(f"{m}: {n}" for m, n in per_mat.items()) + f"  (total {total})")
     num = setup.deck.numerics
     lines.append(f"numerics    cfl {num.cfl:g}, viscosity B {num.viscosity:g} (quadratic {num.viscosity2:g}), "
-                 f"smooth every {num.smooth_every} steps")
+                 f"smooth every {num.smooth_every} steps, "
+                 + (f"compatible force (theta {num.theta:g})" if num.force == "compatible" else "seed force")
+                 + (f", split past {num.split_area:g} cells ({num.split_generations} generations)"
+                    if num.split_area > 0 else ""))
     lines.append(f"run         t_end {setup.t_end:g}, {setup.deck.run.snapshots} snapshots, output {setup.output}")
     r, g = setup.deck.run, setup.deck.grid
     every = [f"every t = {r.checkpoint_every:g}"] if r.checkpoint_every > 0 else []
