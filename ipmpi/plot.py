@@ -389,6 +389,16 @@ def _scatter(fig, ax, snap, field, title):
         ext_z = max(float(np.ptp(z)), width / 1e3)
         ext_r = max(float(np.ptp(r)), height / 1e3)
         spacing = float(np.sqrt(ext_z * ext_r / snap.n))
+        if "mass" in snap.fields and "rho" in snap.fields:
+            # each particle its own side sqrt(M / (rho d)), d = r axisymmetric: split children and
+            # rarefied particles then tile the plane as they do the gas (within 0.3 to 3 mean spacings)
+            d = np.maximum(r, 1e-300) if snap.axisymmetric else 1.0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                side = np.sqrt(snap["mass"] / (snap["rho"] * d))
+            side = np.where(np.isfinite(side), side, spacing)
+            spacing = np.clip(side, 0.3 * spacing, 3.0 * spacing)
+            o = np.argsort(-spacing, kind="stable")      # the large ones first, the small on top
+            z, r, c, spacing = z[o], r[o], c[o], spacing[o]
     else:
         spacing = width
     size = _marker_area(fig, ax, spacing, width, height)
@@ -421,14 +431,14 @@ def _scatter(fig, ax, snap, field, title):
     return sc, spacing
 
 
-def _marker_area(fig, ax, spacing, width, height) -> float:
-    """Square-marker area (points^2) for particles `spacing` apart in `ax`."""
+def _marker_area(fig, ax, spacing, width, height):
+    """Square-marker area (points^2) for particles `spacing` apart in `ax` (a number, or one per particle)."""
     pos = ax.get_position()
     fw, fh = fig.get_size_inches()
     box_w, box_h = pos.width * fw * 72.0, pos.height * fh * 72.0
     scale = min(box_w / width, box_h / height)  # points per length unit (equal aspect)
     # 25 % larger than the spacing, so pixel rounding leaves no gaps between neighbours
-    return float(np.clip((1.25 * spacing * scale) ** 2, 0.02, 5000.0))
+    return np.clip((1.25 * np.asarray(spacing, dtype=float) * scale) ** 2, 0.02, 5000.0)
 
 
 def _fit_markers(fig, ax, sc, spacing, snap):
@@ -438,7 +448,7 @@ def _fit_markers(fig, ax, sc, spacing, snap):
         engine.execute(fig)
     width = max(snap.hi[0] - snap.lo[0], 1e-300)
     height = max(snap.hi[1] - snap.lo[1], 1e-300)
-    sc.set_sizes([_marker_area(fig, ax, spacing, width, height)])
+    sc.set_sizes(np.atleast_1d(_marker_area(fig, ax, spacing, width, height)))
 
 
 def _figure(figsize):
