@@ -36,6 +36,9 @@ CASES = {
     "vacuum": ["vacuum_expansion", "--set", "run.snapshots=0"],
     "sedov": ["sedov_cylindrical", "--set", "grid.h=0.02", "--set", "regions[1].hi=[0.04, 0.04]",
               "--set", "run.t_end=0.2", "--set", "run.snapshots=0"],
+    # the compatible force in axisymmetric geometry (the axis and the flux form across rank cuts), splitting
+    "sedov_spherical": ["sedov_spherical", "--set", "grid.h=0.02", "--set", "regions[1].hi=[0.04, 0.04]",
+                        "--set", "run.t_end=0.05", "--set", "run.snapshots=0"],
 }
 
 
