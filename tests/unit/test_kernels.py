@@ -51,9 +51,11 @@ def test_uniform_gas_at_rest_stays_at_rest_and_nodes_are_classified():
     assert np.abs(f1[F_U][inside]).max() < 1e-12 and np.abs(f1[F_RHO][inside] - 1).max() < 1e-12
 
 
-def test_smoothing_heat_is_never_negative_and_conserves_energy():
+@pytest.mark.parametrize("force", ["seed", "compatible"])
+def test_smoothing_heat_is_never_negative_and_conserves_energy(force):
     """With a vanishing time step only the smoothing acts: energy exactly conserved, no particle cooled."""
-    sim = _sim("sedov_cylindrical", "grid.h=0.04", "regions[1].hi=[0.08, 0.08]", "numerics.smooth_every=1")
+    sim = _sim("sedov_cylindrical", "grid.h=0.04", "regions[1].hi=[0.08, 0.08]", "numerics.smooth_every=1",
+               f"numerics.force={force}")
     for _ in range(30):
         sim.advance(1.0)
     e0 = sim.P.f[F_E, :sim.P.n].copy()
