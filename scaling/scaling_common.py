@@ -67,7 +67,9 @@ def sedov_args(nz, nr, h, steps, out, decomposition, extra_sets=()):
             "--set", f"regions[0].hi={hi}",                              # the cold background fills the grid
             "--set", f"regions[1].hi=[{2 * h!r}, {2 * h!r}]",             # the blast: 2 x 2 cells at the corner
             "--set", f"run.max_steps={steps}", "--set", "run.snapshots=0",
-            "--set", f"grid.decomposition={decomposition}"]
+            "--set", f"grid.decomposition={decomposition}",
+            # the seed's force without splitting, as the benchmark (the scene itself runs the compatible one)
+            "--set", "numerics.force=seed", "--set", "numerics.split_area=0"]
     for s in extra_sets:
         args += ["--set", s]
     return args + ["--out", str(out), "--quiet"]
