@@ -50,9 +50,10 @@ def test_sedov_spherical_shock_radius(tmp_path, warm_cache):
     out = tmp_path / "sedov_sph.h5"
     run_ipmpi(["sedov_spherical", "--out", out, "--quiet"], check=0)
     m = sedov_measures(out)
-    # measured: 1.7% outside the exact radius at h = 0.01 (+4.5% with the blast in 2 x 2 cells, whose hot light particles on the axis cut dt fivefold)
+    # measured: 1.9% outside the exact radius at h = 0.01 (1.7% without the snapshots, whose times change the
+    # step sequence; +4.5% with the blast in 2 x 2 cells, whose hot light particles on the axis cut dt fivefold)
     assert abs(m["R_error"]) < 0.025, m
-    assert 2.6 < m["peak_rho"] < 6.0, m       # measured 3.06
+    assert 2.6 < m["peak_rho"] < 6.0, m       # measured 2.92
     c = conservation(out)
     assert abs(c["energy_drift_max"]) < 1e-11, c
 
