@@ -11,7 +11,7 @@ from .domain.decomposition import Domain
 from .domain.halo import forward_exchange, reverse_exchange
 from .domain.migrate import migrate, redistribute, remove_marked
 from .particles import F_E, F_R, F_RHO, F_Z, Particles, paint
-from .step import D_U1, D_V1, G, N_ACC, N_NODE, N_U, N_V
+from .step import D_U1, D_V1, G, N_ACC, N_NODE
 from .step.compatible import compatible_update, node_divergence, remap_velocity, velocity_update
 from .step.nodes import classify_nodes, node_force, node_values, pressure_gradient, velocity_divergence
 from .step.p2g import particle_to_grid
@@ -80,7 +80,6 @@ class Simulation:
         self.nodes = np.zeros(dom.shape + (N_NODE,))
         self.cls = np.zeros(dom.shape, dtype=np.int8)
         self.no_mask = np.zeros(dom.shape, dtype=np.int32)    # the second deposit (compatible form) has no materials
-        self.uv_before = np.zeros(dom.shape + (2,)) if self.compat else None   # node U, V before a try
         # [nz, nr, oz, or_]: the global node index of local node 0
         self.ints = np.array([self.setup.nz, self.setup.nr, dom.oz, dom.or_], dtype=np.int64)
         # local node index of the physical boundaries [z_lo, z_hi, r_lo, r_hi] on this rank, -1 if not here
@@ -103,7 +102,8 @@ class Simulation:
         T.lap(S_HALO)
         classify_nodes(self.nodes, self.cls, self.compat)
         r_node0 = s.lo[1] + dom.or_ * s.h
-        max_div = pressure_gradient(self.nodes, self.cls, self.inv_h, self.acc, r_node0, s.h, s.alpha)
+        max_div = pressure_gradient(self.nodes, self.cls, self.inv_h, self.acc, r_node0, s.h, s.alpha,
+                                    not self.compat)
         if self.compat:
             node_force(self.nodes, self.cls, self.acc, self.inv_h, r_node0, s.h, s.alpha, self.bnd, self.bc)
         T.lap(S_NODES)
@@ -141,14 +141,11 @@ class Simulation:
             dt, nbad, first, n_leave = self._compatible_update(dt, smooth, r_node0)
         else:
             for _ in range(8):
-                # |divV| dt of the velocity after the step stays within the limit: shorten dt if not
                 div1 = velocity_divergence(self.nodes, self.cls, self.inv_h, self.acc, dt, r_node0, s.h, s.alpha)
-                T.lap(S_NODES)
-                div1 = dom.max_array(np.array([div1]))[0] if dom.size > 1 else div1
-                T.lap(S_RED)
-                if div1 * dt <= 1.5 * self.divv_limit:
+                shorter = self._divv_limited(div1, dt)
+                if shorter is None:
                     break
-                dt *= self.divv_limit / (div1 * dt)
+                dt = shorter
             nbad, first, n_leave = grid_to_particle_update(
                 P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.nodes, self.geo, self.ints, dt, smooth,
                 self.B, self.B2, self.bc, self.dest, self.local)
@@ -188,12 +185,24 @@ class Simulation:
         T.end_step(self.step_count, self.P.n)
         return dt
 
+    def _divv_limited(self, div1, dt):
+        """|divV| dt of the velocity after the step, div1 this rank's largest |divV|, stays within the
+        limit (METHOD.md 3): None if it does on every rank, else the shorter dt to try."""
+        T = self.timings
+        T.lap(S_NODES)
+        div1 = self.dom.max_array(np.array([div1]))[0] if self.dom.size > 1 else div1
+        T.lap(S_RED)
+        if div1 * dt <= 1.5 * self.divv_limit:
+            return None
+        return dt * self.divv_limit / (div1 * dt)
+
     def _compatible_update(self, dt, smooth, r_node0):
         """The energy-compatible step (step/compatible.py): velocities, their momentum on the nodes
         (exchanged as the first deposit), the divergence of that node velocity, the rest of the update."""
         s, dom, P, T = self.setup, self.dom, self.P, self.timings
-        np.copyto(self.uv_before, self.nodes[..., N_U:N_V + 1])     # for a retry with a shorter dt
-        for _ in range(8):
+        for attempt in range(8):
+            if attempt:
+                self.grid_stage()    # the nodes again (rare: a few steps of a blast's start)
             velocity_update(P.f, P.f_new, P.n, self.acc, self.nodes, self.geo, self.ints, dt, smooth, self.theta,
                             self.bc)
             T.lap(S_UPDATE)
@@ -203,14 +212,10 @@ class Simulation:
             T.bytes(C_HALO_B, forward_exchange(dom, self.nodes, self.bc))
             T.lap(S_HALO)
             div1 = node_divergence(self.nodes, self.cls, self.inv_h, self.acc, r_node0, s.h, s.alpha)
-            T.lap(S_NODES)
-            div1 = dom.max_array(np.array([div1]))[0] if dom.size > 1 else div1
-            T.lap(S_RED)
-            if div1 * dt <= 1.5 * self.divv_limit:
+            shorter = self._divv_limited(div1, dt)
+            if shorter is None:
                 break
-            # |divV| dt stays within the limit: a shorter step, from the node values before this try
-            dt *= self.divv_limit / (div1 * dt)
-            self.nodes[..., N_U:N_V + 1] = self.uv_before
+            dt = shorter
         return (dt,) + compatible_update(P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.geo, self.ints, dt,
                                          self.B, self.B2, self.bc, self.dest, self.local)
 

@@ -26,3 +26,17 @@ def warm_cache():
     run_ipmpi(["sod", "--set", "run.t_end=1e-4", "--set", "grid.h=0.01", "--out", "/tmp/ipmpi_warm.h5", "--quiet"],
               check=0)
     return True
+
+
+def gas_box_deck(path, boxes, t_end=0.3, h=0.025, hi=(1.0, 1.0), geometry="planar", extra=""):
+    """Write a deck of ideal gas (gamma 1.4) in `boxes`, [(lo, hi, rho, p), ...] painted in order, on the
+    grid [0, hi] with walls (an axis on r = 0 when axisymmetric); `extra` is more TOML (tables) to add.
+    Returns the path."""
+    lines = ["[run]", f"t_end = {t_end!r}", "snapshots = 1", "[grid]", f'geometry = "{geometry}"',
+             "lo = [0.0, 0.0]", f"hi = [{hi[0]!r}, {hi[1]!r}]", f"h = {h!r}", extra,
+             "[materials.gas]", 'eos = "ideal_gas"', "gamma = 1.4"]
+    for lo, top, rho, p in boxes:
+        lines += ["[[regions]]", 'material = "gas"', 'shape = "box"', f"lo = [{lo[0]!r}, {lo[1]!r}]",
+                  f"hi = [{top[0]!r}, {top[1]!r}]", f"rho = {rho!r}", f"p = {p!r}"]
+    Path(path).write_text("\n".join(lines) + "\n")
+    return path

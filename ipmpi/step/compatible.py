@@ -29,98 +29,72 @@ is a mass average of particle velocities, so a node that a particle barely
 touches does not get a wild velocity from a / m (the instability of taking
 divV from U + dt a at nodes of small mass).
 """
-import math
-
 from numba import njit
 
 from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
-from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, D_U1, D_V1, FREE, G, N_K, N_RHO, N_U, N_V, VACUUM
-from .footprint import footprint, locate, reflecting, sub_point
+from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, D_U1, D_V1, G, N_K, N_RHO, N_U, N_V, VACUUM
+from .footprint import footprint, reflecting, sub_cell
 from .nodes import _velocity_derivative
-from .update import _store, reset_ledger, viscosity
+from .update import _store, reset_ledger, smoothed_start, viscosity
 
 
 @njit(cache=True)
 def velocity_update(f, f_new, n, d, nodes, geo, ints, dt, smooth, theta, bc):
     """U1 = Us - dt * (sum w slot), the slots holding -a (nodes.node_force); f_new gets U1, V1 and the
     heat-corrected es in its U, V, E rows; d[..., D_U1 / D_V1] collect sum w M U* (see the module)."""
-    z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
-    inv_h = 1.0 / h
-    nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
-    rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
-    nzl, nrl = d.shape[0], d.shape[1]
-    for i in range(nzl):
-        for j in range(nrl):
-            d[i, j, D_U1] = 0.0
-            d[i, j, D_V1] = 0.0
+    h, alpha = geo[2], geo[5]
+    refl = reflecting(bc)
+    d[:, :, D_U1] = 0.0
+    d[:, :, D_V1] = 0.0
     for k in range(n):
-        z = f[F_Z, k]
-        r = f[F_R, k]
         M = f[F_M, k]
-        nv, side = footprint(M, f[F_RHO, k], r, alpha, h)
-        ws = 1.0 / (nv * nv)
+        nv, side = footprint(M, f[F_RHO, k], f[F_R, k], alpha, h)
+        z, r = f[F_Z, k], f[F_R, k]
+        ns = nv * nv
+        ws = 1.0 / ns
         az = 0.0
         ar = 0.0
         Ut = 0.0
         Vt = 0.0
         Kt = 0.0
-        for sz in range(nv):
-            zs, sgz = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
-            i, fz = locate(zs, z0, inv_h, nz)
-            li = i - oz
-            for sr in range(nv):
-                rs, sgr = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
-                j, fr = locate(rs, r0, inv_h, nr)
-                lj = j - or_
-                gz = 0.0
-                gr = 0.0
-                uz = 0.0
-                vr = 0.0
-                for a in range(2):
-                    wz = ws * (fz if a == 1 else 1.0 - fz)
-                    for b in range(2):
-                        w = wz * (fr if b == 1 else 1.0 - fr)
-                        ia, jb = li + a, lj + b
-                        gz += w * d[ia, jb, D_DPTDZ]
-                        gr += w * d[ia, jb, D_DPTDR]
-                        uz += w * nodes[ia, jb, N_U]
-                        vr += w * nodes[ia, jb, N_V]
-                        Kt += w * nodes[ia, jb, N_K]
-                az -= sgz * gz
-                ar -= sgr * gr
-                Ut += sgz * uz
-                Vt += sgr * vr
-        e = f[F_E, k]
-        if smooth:
-            Us, Vs = Ut, Vt
-            heat = Kt - 0.5 * (Ut * Ut + Vt * Vt)    # >= 0 but for round-off
-            es = e + heat if heat > 0.0 else e
-        else:
-            Us, Vs = f[F_U, k], f[F_V, k]
-            es = e
+        for s in range(ns):
+            li, lj, fz, fr, sgz, sgr, rs = sub_cell(z, r, s, nv, side, geo, ints, refl)
+            gz = 0.0
+            gr = 0.0
+            uz = 0.0
+            vr = 0.0
+            for a in range(2):
+                wz = ws * (fz if a == 1 else 1.0 - fz)
+                for b in range(2):
+                    w = wz * (fr if b == 1 else 1.0 - fr)
+                    ia, jb = li + a, lj + b
+                    gz += w * d[ia, jb, D_DPTDZ]
+                    gr += w * d[ia, jb, D_DPTDR]
+                    uz += w * nodes[ia, jb, N_U]
+                    vr += w * nodes[ia, jb, N_V]
+                    Kt += w * nodes[ia, jb, N_K]
+            az -= sgz * gz
+            ar -= sgr * gr
+            Ut += sgz * uz
+            Vt += sgr * vr
+        Us, Vs, es = smoothed_start(smooth, f[F_U, k], f[F_V, k], f[F_E, k], Ut, Vt, Kt)
         U1 = Us + dt * az
         V1 = Vs + dt * ar
-        es += (theta - 0.5) * dt * dt * (az * az + ar * ar)
         f_new[F_U, k] = U1
         f_new[F_V, k] = V1
-        f_new[F_E, k] = es
+        f_new[F_E, k] = es + (theta - 0.5) * dt * dt * (az * az + ar * ar)
         # the momentum of U* on the nodes, by the same weights and mirror signs as the force was read
         Uw = M * ((1.0 - theta) * Us + theta * U1)
         Vw = M * ((1.0 - theta) * Vs + theta * V1)
-        for sz in range(nv):
-            zs, sgz = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
-            i, fz = locate(zs, z0, inv_h, nz)
-            li = i - oz
-            for sr in range(nv):
-                rs, sgr = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
-                j, fr = locate(rs, r0, inv_h, nr)
-                lj = j - or_
-                for a in range(2):
-                    wz = ws * (fz if a == 1 else 1.0 - fz)
-                    for b in range(2):
-                        w = wz * (fr if b == 1 else 1.0 - fr)
-                        d[li + a, lj + b, D_U1] += w * sgz * Uw
-                        d[li + a, lj + b, D_V1] += w * sgr * Vw
+        for s in range(ns):
+            li, lj, fz, fr, sgz, sgr, rs = sub_cell(z, r, s, nv, side, geo, ints, refl)
+            uw, vw = sgz * Uw, sgr * Vw
+            for a in range(2):
+                wz = ws * (fz if a == 1 else 1.0 - fz)
+                for b in range(2):
+                    w = wz * (fr if b == 1 else 1.0 - fr)
+                    d[li + a, lj + b, D_U1] += w * uw
+                    d[li + a, lj + b, D_V1] += w * vw
 
 
 @njit(cache=True)
@@ -176,45 +150,37 @@ def node_divergence(nodes, cls, inv_h, d, r_node0, h, alpha):
 def compatible_update(f, f_new, mat, n, pres, sound, d, geo, ints, dt, B, B2, bc, dest, ledger):
     """divV = sum w (D U*), rho1 = rho / (1 + divV dt), e1 = es - (p + q)/rho divV dt, q1, and the move
     z1 = z + U1 dt with U1, es from velocity_update (in f_new).  Returns as grid_to_particle_update."""
-    z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
-    inv_h = 1.0 / h
-    nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
+    h, alpha = geo[2], geo[5]
     reset_ledger(ledger)
     nbad = 0
     first_bad = -1
     n_leave = 0
-    rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
+    refl = reflecting(bc)
     for k in range(n):
         z = f[F_Z, k]
         r = f[F_R, k]
         rho = f[F_RHO, k]
         M = f[F_M, k]
         nv, side = footprint(M, rho, r, alpha, h)
-        ws = 1.0 / (nv * nv)
+        ns = nv * nv
+        ws = 1.0 / ns
         dUdz = 0.0
         dVdr = 0.0
         hoop = 0.0
-        for sz in range(nv):
-            zs, _ = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
-            i, fz = locate(zs, z0, inv_h, nz)
-            li = i - oz
-            for sr in range(nv):
-                rs, _ = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
-                j, fr = locate(rs, r0, inv_h, nr)
-                lj = j - or_
-                for a in range(2):
-                    wz = ws * (fz if a == 1 else 1.0 - fz)
-                    for b in range(2):
-                        w = wz * (fr if b == 1 else 1.0 - fr)
-                        dUdz += w * d[li + a, lj + b, D_DUDZ]
-                        dVdr += w * d[li + a, lj + b, D_DVDR]
-                        hoop += w * d[li + a, lj + b, D_HOOP]
+        for s in range(ns):
+            li, lj, fz, fr, sgz, sgr, rs = sub_cell(z, r, s, nv, side, geo, ints, refl)
+            for a in range(2):
+                wz = ws * (fz if a == 1 else 1.0 - fz)
+                for b in range(2):
+                    w = wz * (fr if b == 1 else 1.0 - fr)
+                    dUdz += w * d[li + a, lj + b, D_DUDZ]
+                    dVdr += w * d[li + a, lj + b, D_DVDR]
+                    hoop += w * d[li + a, lj + b, D_HOOP]
         divV = dUdz + dVdr + hoop
         U1 = f_new[F_U, k]
         V1 = f_new[F_V, k]
-        es = f_new[F_E, k]
         rho1 = rho / (1.0 + divV * dt)
-        e1 = es - (pres[k] + f[F_Q, k]) / rho * divV * dt
+        e1 = f_new[F_E, k] - (pres[k] + f[F_Q, k]) / rho * divV * dt
         q1 = viscosity(rho, rho1, sound[k], h, dUdz + dVdr, B, B2)
         bad, gone = _store(f_new, k, z + U1 * dt, r + V1 * dt, U1, V1, rho1, e1, q1, M, geo, bc, dest, ledger)
         if bad:

@@ -96,3 +96,19 @@ def locate(x, x0, inv_h, n):
     elif w > 1.0:
         w = 1.0
     return i, w
+
+
+@njit(cache=True, inline="always")
+def sub_cell(z, r, sp, nv, side, geo, ints, refl):
+    """Sub-point sp (0 .. nv^2 - 1) of a particle: (li, lj) the local index of its cell's lower-left node,
+    (fz, fr) its fractions in the cell, (sgz, sgr) the mirror signs of the normal components (see mirror)
+    and its r.  Every transfer kernel walks a particle's sub-points with this (scalars only: a scratch
+    array of them made particle_to_grid twice as slow)."""
+    z0, r0, inv_h = geo[0], geo[1], 1.0 / geo[2]
+    sz = sp // nv
+    sr = sp - sz * nv
+    zs, sgz = sub_point(z, sz, nv, side, z0, geo[3], refl[0], refl[1])
+    i, fz = locate(zs, z0, inv_h, ints[0])
+    rs, sgr = sub_point(r, sr, nv, side, r0, geo[4], refl[2], refl[3])
+    j, fr = locate(rs, r0, inv_h, ints[1])
+    return i - ints[2], j - ints[3], fz, fr, sgz, sgr, rs

@@ -138,8 +138,9 @@ def _div_measure(dudz, dvdr, v, r, h, alpha):
 
 
 @njit(cache=True)
-def pressure_gradient(nodes, cls, inv_h, d, r_node0, h, alpha):
-    """dpt/dz, dpt/dr by central differences (seed 3.2).
+def pressure_gradient(nodes, cls, inv_h, d, r_node0, h, alpha, gradient):
+    """dpt/dz, dpt/dr by central differences (seed 3.2); not if `gradient` is false (the compatible
+    form's node_force fills those slots), when only the divergence measure below is wanted.
 
     Returns the largest |dU/dz| + |dV/dr| + alpha |V/r| of the current node
     velocities over the nodes that the rank's particles use, for the time-step
@@ -149,8 +150,9 @@ def pressure_gradient(nodes, cls, inv_h, d, r_node0, h, alpha):
     max_div = 0.0
     for i in range(1, nz - 1):
         for j in range(1, nr - 1):
-            d[i, j, D_DPTDZ] = 0.5 * (nodes[i + 1, j, N_PT] - nodes[i - 1, j, N_PT]) * inv_h
-            d[i, j, D_DPTDR] = 0.5 * (nodes[i, j + 1, N_PT] - nodes[i, j - 1, N_PT]) * inv_h
+            if gradient:
+                d[i, j, D_DPTDZ] = 0.5 * (nodes[i + 1, j, N_PT] - nodes[i - 1, j, N_PT]) * inv_h
+                d[i, j, D_DPTDR] = 0.5 * (nodes[i, j + 1, N_PT] - nodes[i, j - 1, N_PT]) * inv_h
             c = cls[i, j]
             if G <= i < nz - G and G <= j < nr - G and c != VACUUM:
                 dudz = _velocity_derivative(nodes[i - 1, j, N_U], nodes[i, j, N_U], nodes[i + 1, j, N_U],

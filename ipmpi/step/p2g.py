@@ -7,7 +7,7 @@ from numba import njit
 
 from ..materials.eos import pressure_sound
 from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
-from .footprint import acting_density, footprint, locate, reflecting, sub_point
+from .footprint import acting_density, footprint, reflecting, sub_cell
 from . import A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WVOL
 
 
@@ -49,12 +49,10 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_o
     """
     acc[:] = 0.0
     mask[:] = 0
-    z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
-    inv_h = 1.0 / h
-    nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
+    h, alpha = geo[2], geo[5]
     smax = 0.0
     nbad = 0
-    rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
+    refl = reflecting(bc)
     for k in range(n):
         m = mat[k]
         rho = f[F_RHO, k]
@@ -75,19 +73,13 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_o
         z = f[F_Z, k]
         r = f[F_R, k]
         nv, side = footprint(M, rho, r, alpha, h)
-        ws = 1.0 / (nv * nv)
         bit = np.int32(1 << m)
         Vol = M / acting_density(M, rho, r, alpha, side)
         if compat:
             pt *= M / rho   # compatible force: A_WPT = sum w V pt, V the particle's own volume (nodes.node_force)
-        for sz in range(nv):
-            zs, sgz = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
-            i, fz = locate(zs, z0, inv_h, nz)
-            li = i - oz
-            for sr in range(nv):
-                rs, sgr = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
-                j, fr = locate(rs, r0, inv_h, nr)
-                lj = j - or_
-                _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, M, sgz * U, sgr * V, K, Vol,
-                         bit)
+        ns = nv * nv
+        ws = 1.0 / ns
+        for sp in range(ns):
+            li, lj, fz, fr, sgz, sgr, _ = sub_cell(z, r, sp, nv, side, geo, ints, refl)
+            _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, M, sgz * U, sgr * V, K, Vol, bit)
     return smax, nbad

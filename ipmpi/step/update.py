@@ -9,7 +9,7 @@ from numba import njit
 from ..deck import BC_OUTFLOW
 from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
 from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_V1, N_K, N_U, N_V
-from .footprint import acting_density, footprint, locate, reflecting, sub_point
+from .footprint import acting_density, footprint, reflecting, sub_cell
 
 # ledger slots filled by the update: N_SUM sums (the caller takes global sums), then two minima
 L_MASS, L_MZ, L_MR, L_IE, L_KE, L_OUT_MASS, L_OUT_MZ, L_OUT_MR, L_OUT_IE, L_OUT_KE = range(10)
@@ -77,6 +77,16 @@ def _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, geo, bc, dest, ledger):
 
 
 @njit(cache=True, inline="always")
+def smoothed_start(smooth, U, V, e, Ut, Vt, Kt):
+    """(Us, Vs, es): on a smoothing step the interpolated node velocity and e + Kt - |Ut|^2 / 2 (seed 3.6
+    as README Method note 2 mends it: never negative), else the particle's own U, V, e."""
+    if not smooth:
+        return U, V, e
+    heat = Kt - 0.5 * (Ut * Ut + Vt * Vt)    # >= 0 but for round-off
+    return Ut, Vt, (e + heat if heat > 0.0 else e)
+
+
+@njit(cache=True, inline="always")
 def viscosity(rho, rho1, c, h, div_q, B, B2):
     """q1 = -B rho c h div + B2 rho h^2 div^2 where the particle is compressed (seed 3.5, rho mended;
     METHOD.md 10 for B2), else 0."""
@@ -127,13 +137,11 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
       dpt/dr, Ut or Vt) with reversed sign, as its mirror image would (footprint.mirror).
     Returns (number of bad new states, index of the first, particles that left).
     """
-    z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
-    inv_h = 1.0 / h
-    nz, nr, oz, or_ = ints[0], ints[1], ints[2], ints[3]
+    h, alpha = geo[2], geo[5]
     reset_ledger(ledger)
     nbad = 0
     first_bad = -1
-    rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
+    refl = reflecting(bc)
     n_leave = 0
     for k in range(n):
         z = f[F_Z, k]
@@ -141,7 +149,8 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
         rho = f[F_RHO, k]
         M = f[F_M, k]
         nv, side = footprint(M, rho, r, alpha, h)
-        ws = 1.0 / (nv * nv)
+        ns = nv * nv
+        ws = 1.0 / ns
         dptdz = 0.0
         dptdr = 0.0
         dUdz = 0.0
@@ -150,38 +159,32 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
         Vt = 0.0
         Kt = 0.0
         hoop = 0.0      # alpha V/r of the new velocity, averaged over the sub-points
-        for sz in range(nv):
-            zs, sgz = sub_point(z, sz, nv, side, z0, zhi, rz_lo, rz_hi)
-            i, fz = locate(zs, z0, inv_h, nz)
-            li = i - oz
-            for sr in range(nv):
-                rs, sgr = sub_point(r, sr, nv, side, r0, rhi, rr_lo, rr_hi)
-                j, fr = locate(rs, r0, inv_h, nr)
-                lj = j - or_
-                v1s = 0.0
-                gz = 0.0         # the normal components, reversed at a mirrored sub-point
-                gr = 0.0
-                uz = 0.0
-                vr = 0.0
-                for a in range(2):
-                    wz = ws * (fz if a == 1 else 1.0 - fz)
-                    for b in range(2):
-                        w = wz * (fr if b == 1 else 1.0 - fr)
-                        ia, jb = li + a, lj + b
-                        v1s += w * d[ia, jb, D_V1]
-                        gz += w * d[ia, jb, D_DPTDZ]
-                        gr += w * d[ia, jb, D_DPTDR]
-                        dUdz += w * d[ia, jb, D_DUDZ]
-                        dVdr += w * d[ia, jb, D_DVDR]
-                        uz += w * nodes[ia, jb, N_U]
-                        vr += w * nodes[ia, jb, N_V]
-                        Kt += w * nodes[ia, jb, N_K]
-                dptdz += sgz * gz
-                dptdr += sgr * gr
-                Ut += sgz * uz
-                Vt += sgr * vr
-                if alpha != 0.0 and rs > 0.0:
-                    hoop += alpha * v1s / rs       # V / r is the same in the mirror image
+        for sp in range(ns):
+            li, lj, fz, fr, sgz, sgr, rs = sub_cell(z, r, sp, nv, side, geo, ints, refl)
+            v1s = 0.0
+            gz = 0.0         # the normal components, reversed at a mirrored sub-point
+            gr = 0.0
+            uz = 0.0
+            vr = 0.0
+            for a in range(2):
+                wz = ws * (fz if a == 1 else 1.0 - fz)
+                for b in range(2):
+                    w = wz * (fr if b == 1 else 1.0 - fr)
+                    ia, jb = li + a, lj + b
+                    v1s += w * d[ia, jb, D_V1]
+                    gz += w * d[ia, jb, D_DPTDZ]
+                    gr += w * d[ia, jb, D_DPTDR]
+                    dUdz += w * d[ia, jb, D_DUDZ]
+                    dVdr += w * d[ia, jb, D_DVDR]
+                    uz += w * nodes[ia, jb, N_U]
+                    vr += w * nodes[ia, jb, N_V]
+                    Kt += w * nodes[ia, jb, N_K]
+            dptdz += sgz * gz
+            dptdr += sgr * gr
+            Ut += sgz * uz
+            Vt += sgr * vr
+            if alpha != 0.0 and rs > 0.0:
+                hoop += alpha * v1s / rs       # V / r is the same in the mirror image
         divV = dUdz + dVdr + hoop
         e = f[F_E, k]
         U = f[F_U, k]
@@ -189,15 +192,7 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
         p = pres[k]           # from particle_to_grid, same state
         c = sound[k]
         q = f[F_Q, k]
-        if smooth:
-            Us = Ut
-            Vs = Vt
-            heat = Kt - 0.5 * (Ut * Ut + Vt * Vt)    # >= 0 but for round-off
-            es = e + heat if heat > 0.0 else e
-        else:
-            Us = U
-            Vs = V
-            es = e
+        Us, Vs, es = smoothed_start(smooth, U, V, e, Ut, Vt, Kt)
         rho_a = acting_density(M, rho, r, alpha, side)
         U1 = Us - dt / rho_a * dptdz
         V1 = Vs - dt / rho_a * dptdr

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
+from conftest import gas_box_deck
 from ipmpi.deck import BC_OUTFLOW, load_deck
 from ipmpi.domain.decomposition import choose_dims, split
 from ipmpi.materials.eos import EOS_IDEAL_GAS, EOS_STIFFENED_GAS, internal_energy, pressure_sound
@@ -164,7 +165,7 @@ def test_compatible_force_is_the_adjoint_of_the_node_divergence(alpha, kinds):
     from ipmpi.deck import BC_WALL
     from ipmpi.step import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, N_ACC, N_MASK, N_NODE, N_PT, N_RHO, N_U, N_V
     from ipmpi.step.compatible import node_divergence
-    from ipmpi.step.nodes import classify_nodes, node_force
+    from ipmpi.step.nodes import classify_nodes, fill_boundary_ghosts, node_force
     rng = np.random.default_rng(3)
     n, h = 24, 0.1
     bnd = np.array([G, n - 1 - G, G, n - 1 - G])
@@ -174,33 +175,19 @@ def test_compatible_force_is_the_adjoint_of_the_node_divergence(alpha, kinds):
     real[G:n - G, G:n - G] = True
     nodes = np.zeros((n, n, N_NODE))
     mask = real & (rng.random((n, n)) > 0.15)          # holes: vacuum and free nodes inside
-    lo, hi = G, n - 1 - G
-    m = mask.astype(float)
-    for g in range(1, G + 1):                          # material sets copied to the ghosts, as in the code
-        m[lo - g] = m[lo] if kz == BC_OUTFLOW else m[lo + g]
-        m[hi + g] = m[hi - g]
-    for g in range(1, G + 1):
-        m[:, lo - g] = m[:, lo + g]
-        m[:, hi + g] = m[:, hi - g]
-    nodes[..., N_MASK] = m
+    nodes[..., N_MASK] = mask
+    nodes[..., N_PT] = rng.random((n, n)) * mask
+    nodes[..., N_RHO] = 1.0                             # unit node mass: the slots hold -F
+    nodes[..., N_U] = rng.standard_normal((n, n)) * real
+    nodes[..., N_V] = rng.standard_normal((n, n)) * real
+    for axis in (0, 1):                                 # the ghosts (and wall normals), as forward_exchange
+        fill_boundary_ghosts(nodes, axis, -1, bc[2 * axis], G)
+        fill_boundary_ghosts(nodes, axis, +1, bc[2 * axis + 1], n - 1 - G)
     cls = np.zeros((n, n), dtype=np.int8)
     classify_nodes(nodes, cls, True)
     assert (cls == FREE).sum() > 20 and (cls[real] == VACUUM).sum() > 20
-    P = rng.random((n, n)) * mask
-    nodes[..., N_PT] = P
-    nodes[..., N_RHO] = 1.0                             # unit node mass: the slots hold -F
-    U = rng.standard_normal((n, n, 2)) * real[..., None]
-    U[hi, :, 0] = 0.0
-    U[:, lo, 1] = 0.0
-    U[:, hi, 1] = 0.0
-    if kz == BC_WALL:
-        U[lo, :, 0] = 0.0
-    for g in range(1, G + 1):                          # the ghosts, as forward_exchange fills them
-        U[lo - g] = 2 * U[lo - g + 1] - U[lo - g + 2] if kz == BC_OUTFLOW else U[lo + g] * [-1, 1]
-        U[hi + g] = U[hi - g] * [-1, 1]
-        U[:, lo - g] = U[:, lo + g] * [1, -1]
-        U[:, hi + g] = U[:, hi - g] * [1, -1]
-    nodes[..., N_U], nodes[..., N_V] = U[..., 0], U[..., 1]
+    P = nodes[..., N_PT] * real
+    U = np.stack([nodes[..., N_U], nodes[..., N_V]], -1)
     d = np.zeros((n, n, N_ACC))
     r_node0 = -G * h                                    # r = 0 on the r_lo boundary nodes
     node_force(nodes, cls, d, 1 / h, r_node0, h, alpha, bnd, bc)
@@ -211,45 +198,16 @@ def test_compatible_force_is_the_adjoint_of_the_node_divergence(alpha, kinds):
     assert abs(pdv) > 1.0                                # not trivially zero
 
 
-COMPAT_BOX = """[run]
-t_end = 0.3
-snapshots = 0
-[grid]
-geometry = "{geometry}"
-lo = [0.0, 0.0]
-hi = [1.0, 1.0]
-h = 0.025
-[boundary]
-r_lo = "{r_lo}"
-[numerics]
-force = "compatible"
-[materials.gas]
-eos = "ideal_gas"
-gamma = 1.4
-[[regions]]
-material = "gas"
-shape = "box"
-lo = [0.0, 0.0]
-hi = [0.6, 1.0]
-rho = 0.125
-p = 0.1
-[[regions]]
-material = "gas"
-shape = "box"
-lo = [0.0, 0.0]
-hi = [0.3, 0.4]
-rho = 1.0
-p = 1.0
-"""
+# a hot box in cold gas that fills the left 0.6 of a closed box: the rest is empty (a free surface)
+COMPAT_BOX = [((0.0, 0.0), (0.6, 1.0), 0.125, 0.1), ((0.0, 0.0), (0.3, 0.4), 1.0, 1.0)]
 
 
-@pytest.mark.parametrize("geometry, r_lo", [("planar", "wall"), ("axisymmetric", "axis")])
-def test_compatible_step_conserves_energy_to_round_off(tmp_path, geometry, r_lo):
+@pytest.mark.parametrize("geometry", ["planar", "axisymmetric"])
+def test_compatible_step_conserves_energy_to_round_off(tmp_path, geometry):
     """A hot box inside cold gas that also expands into the empty right part of a closed box (shock,
     rarefaction, free surface, walls, the axis; smoothing every 5 steps): total energy to round-off.
     The seed's force on the same deck drifts by 1e-3 (planar) to 1e-2 (axisymmetric)."""
-    deck = tmp_path / "box.toml"
-    deck.write_text(COMPAT_BOX.format(geometry=geometry, r_lo=r_lo))
+    deck = gas_box_deck(tmp_path / "box.toml", COMPAT_BOX, geometry=geometry)
     for force, bound in (("compatible", 1e-12), ("seed", None)):
         sim = Simulation(load_deck(str(deck), [f"numerics.force={force}"]), MPI.COMM_SELF)
         E = []
@@ -266,15 +224,8 @@ def test_compatible_step_conserves_energy_to_round_off(tmp_path, geometry, r_lo)
 def test_compatible_uniform_gas_at_rest_stays_at_rest(tmp_path):
     """Planar: uniform pressure exerts no net force on any node, also at the walls (to round-off).
     (Axisymmetric it does not quite: see README "What falls short".)"""
-    deck = tmp_path / "rest.toml"
-    deck.write_text(COMPAT_BOX.format(geometry="planar", r_lo="wall").split("[[regions]]")[0] + """[[regions]]
-material = "gas"
-shape = "box"
-lo = [0.0, 0.0]
-hi = [1.0, 1.0]
-rho = 1.0
-p = 1.0
-""")
+    deck = gas_box_deck(tmp_path / "rest.toml", [((0.0, 0.0), (1.0, 1.0), 1.0, 1.0)],
+                        extra='[numerics]\nforce = "compatible"')
     sim = Simulation(load_deck(str(deck)), MPI.COMM_SELF)
     for _ in range(20):
         sim.advance(1.0)

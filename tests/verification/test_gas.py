@@ -7,7 +7,7 @@ target.  Where that falls short of what the issue asked for, the README says so.
 import numpy as np
 import pytest
 
-from conftest import run_ipmpi
+from conftest import gas_box_deck, run_ipmpi
 from ipmpi.diagnostics.compare import (conservation, l1_errors, noh_measures, read_ledger, read_snapshot,
                                        sedov_measures, vacuum_measures)
 
@@ -85,32 +85,8 @@ def test_vacuum_expansion_front_and_fan(tmp_path, warm_cache):
 def test_conservation_mass_exact_momentum_round_off_energy_bounded(tmp_path, warm_cache):
     """A square of hot gas expands inside a closed box: symmetric, so the total momentum must stay zero
     to round-off; mass is carried by the particles and is exact; the energy drift is reported."""
-    deck = tmp_path / "box.toml"
-    deck.write_text("""[run]
-t_end = 0.5
-snapshots = 1
-[grid]
-lo = [0.0, 0.0]
-hi = [1.0, 1.0]
-h = 0.02
-[materials.gas]
-eos = "ideal_gas"
-gamma = 1.4
-[[regions]]
-material = "gas"
-shape = "box"
-lo = [0.0, 0.0]
-hi = [1.0, 1.0]
-rho = 0.125
-p = 0.1
-[[regions]]
-material = "gas"
-shape = "box"
-lo = [0.3, 0.3]
-hi = [0.7, 0.7]
-rho = 1.0
-p = 1.0
-""")
+    deck = gas_box_deck(tmp_path / "box.toml", [((0.0, 0.0), (1.0, 1.0), 0.125, 0.1),
+                                                ((0.3, 0.3), (0.7, 0.7), 1.0, 1.0)], t_end=0.5, h=0.02)
     out = tmp_path / "box.h5"
     run_ipmpi([deck, "--out", out, "--quiet"], check=0)
     led = read_ledger(out)
