@@ -14,12 +14,13 @@ import json
 import re
 import tomllib
 from pathlib import Path
-from typing import Annotated, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from .materials import eos as eos_mod
+from .materials import library
 
 SCENE_DIR = Path(__file__).parent / "scenes"
 
@@ -87,20 +88,6 @@ class Numerics(_Table):
     theta: Annotated[float, Field(ge=0.5, le=1)] = 1.0   # compatible force: divV of U + theta dt a
     split_area: NonNeg = 0.0                  # split a particle grown past this many cells (0: never)
     split_generations: Annotated[int, Field(ge=0, le=15)] = 4   # at most this many splits of one particle
-
-
-class IdealGas(_Table):
-    eos: Literal["ideal_gas"]
-    gamma: Annotated[float, Field(gt=1)]
-
-
-class StiffenedGas(_Table):
-    eos: Literal["stiffened_gas"]
-    gamma: Annotated[float, Field(gt=1)]
-    p_inf: NonNeg
-
-
-Material = Annotated[Union[IdealGas, StiffenedGas], Field(discriminator="eos")]
 
 
 class Radial(_Table):
@@ -183,7 +170,7 @@ class Deck(_Table):
     grid: Grid
     boundary: Boundary = Boundary()
     numerics: Numerics = Numerics()
-    materials: Annotated[dict[str, Material], Field(min_length=1)]
+    materials: Annotated[dict[str, dict[str, Any]], Field(min_length=1)]   # materials/library.py checks each
     regions: Annotated[list[Region], Field(min_length=1)]
     reference: Optional[Reference] = None     # exact solution, for plots and tests
 
@@ -202,8 +189,7 @@ def _key(loc):
     return out
 
 
-_TAG_MODELS = {"box": Box, "disc": Disc, "polygon": Polygon, "ideal_gas": IdealGas,
-               "stiffened_gas": StiffenedGas, "riemann": RefRiemann, "vacuum": RefVacuum,
+_TAG_MODELS = {"box": Box, "disc": Disc, "polygon": Polygon, "riemann": RefRiemann, "vacuum": RefVacuum,
                "sedov": RefSedov, "noh": RefNoh}
 _SECTIONS = {"run": Run, "grid": Grid, "boundary": Boundary, "numerics": Numerics}
 
@@ -421,6 +407,12 @@ def resolve(deck, path, output=None):
         bnd[side] = BC_CODES[kind]
 
     names = list(deck.materials)
+    if len(names) > 30:
+        raise DeckError(src, "materials", f"{len(names)} materials; at most 30 are allowed")
+
+    def material_error(key, what):
+        raise DeckError(src, key, what)
+    materials = [library.parse_material(name, deck.materials[name], material_error) for name in names]
     for k, reg in enumerate(deck.regions):
         if reg.material not in deck.materials:
             raise DeckError(src, f"regions[{k}].material", f"unknown material '{reg.material}' (defined: {', '.join(names)})")
@@ -442,7 +434,7 @@ def resolve(deck, path, output=None):
         raise DeckError(src, "regions", "no region covers the centre of any cell: the deck has no particles at all")
     rc = g.lo[1] + (np.arange(nr) + 0.5) * g.h
     d = rc if axi else np.ones(nr)
-    _, kinds, pars = eos_mod.material_tables(deck.materials)
+    kinds, pars, e_min = library.material_tables(materials)
     region_e = np.zeros(len(deck.regions))
     region_cells = np.zeros(len(deck.regions), dtype=np.int64)
     region_mass = np.zeros(len(deck.regions))
@@ -459,17 +451,21 @@ def resolve(deck, path, output=None):
             if region_cells[k] == 0:
                 raise DeckError(src, f"regions[{k}].energy", "the region covers no cell centre, so its energy has nowhere to go; make it larger than h")
             region_e[k] = reg.energy / region_mass[k]
-        if region_e[k] < 0:
+        if not np.isfinite(region_e[k]):
+            raise DeckError(src, f"regions[{k}].p", f"material '{reg.material}' ({materials[m].eos_kind}) has no "
+                            f"state of pressure {reg.p} at density {reg.rho}; give e instead")
+        if region_e[k] < e_min[m]:
             raise DeckError(src, f"regions[{k}]", f"gives negative specific internal energy {region_e[k]}")
-    if len(names) > 30:
-        raise DeckError(src, "materials", f"{len(names)} materials; at most 30 are allowed")
 
     out = output or deck.run.output or (Path(path).stem + ".h5")
     if not str(out).endswith(".h5"):
         raise DeckError(src, "run.output", f"'{out}' should end in .h5")
     ref = json.dumps(deck.reference.model_dump(mode="json")) if deck.reference else ""
-    return Setup(deck=deck, source=str(path), title=deck.title, axi=axi, alpha=1.0 if axi else 0.0,
+    setup = Setup(deck=deck, source=str(path), title=deck.title, axi=axi, alpha=1.0 if axi else 0.0,
                  lo=tuple(g.lo), hi=tuple(g.hi), h=g.h, nz=nz, nr=nr, bc=bnd,
-                 material_names=names, eos_kind=kinds, eos_par=pars,
+                 material_names=names, materials=materials, eos_kind=kinds, eos_par=pars, e_min=e_min,
                  cell_owner=owner, region_e=region_e, region_cells=region_cells, region_mass=region_mass,
                  output=str(out), reference=ref, t_end=deck.run.t_end)
+    from .fields import Layout
+    setup.layout = Layout(setup)
+    return setup

@@ -9,21 +9,36 @@ import numpy as np
 
 from .deck import Radial
 
-F_Z, F_R, F_U, F_V, F_RHO, F_E, F_Q, F_M = range(8)
-NF = 8
-FIELD_NAMES = ("z", "r", "u", "v", "rho", "e", "q", "mass")
+from .fields import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z, I_ID, I_MAT, Layout  # noqa: F401
 
 
 class Particles:
-    def __init__(self, capacity):
+    """The particles of one rank: f[row, k] the float fields of particle k (each field contiguous),
+    iv[row, k] the int ones, rows as the run's Layout (fields.py) gives them."""
+
+    def __init__(self, layout, capacity):
         capacity = max(int(capacity), 16)
+        self.layout = layout
         self.n = 0
-        self.f = np.zeros((NF, capacity))
-        self.f_new = np.zeros((NF, capacity))
-        self.ids = np.zeros(capacity, dtype=np.int64)
-        self.mat = np.zeros(capacity, dtype=np.int32)
+        self.f = np.zeros((layout.nf, capacity))
+        self.f_new = np.zeros((layout.nf, capacity))
+        self.iv = np.zeros((layout.ni, capacity), dtype=np.int64)
+        for k, fld in enumerate(layout.floats):
+            if fld.default:
+                self.f[k] = fld.default
+        for k, fld in enumerate(layout.ints):
+            if fld.default:
+                self.iv[k] = fld.default
         self.p = np.zeros(capacity)   # pressure and sound speed of the current state
         self.c = np.zeros(capacity)
+
+    @property
+    def ids(self):
+        return self.iv[I_ID]
+
+    @property
+    def mat(self):
+        return self.iv[I_MAT]
 
     @property
     def capacity(self):
@@ -34,20 +49,25 @@ class Particles:
         if n <= self.capacity:
             return
         cap = max(n, int(self.capacity * 1.5) + 16)
-        for name in ("f", "f_new"):
+        for name in ("f", "f_new", "iv"):
             old = getattr(self, name)
-            new = np.zeros((NF, cap))
+            new = np.zeros((old.shape[0], cap), dtype=old.dtype)
             new[:, :self.n] = old[:, :self.n]
             setattr(self, name, new)
-        for name in ("ids", "mat", "p", "c"):
+        for name in ("p", "c"):
             old = getattr(self, name)
             new = np.zeros(cap, dtype=old.dtype)
             new[:self.n] = old[:self.n]
             setattr(self, name, new)
 
-    def swap(self):
+    def commit(self, written=8):
+        """The new state in f_new becomes the current one.  The update wrote rows 0 .. written-1 of
+        f_new; every other row is carried over from the current state first, so a row that the
+        update does not touch never comes back as another particle's stale value."""
+        n = self.n
+        if self.f.shape[0] > written:
+            self.f_new[written:, :n] = self.f[written:, :n]
         self.f, self.f_new = self.f_new, self.f
-
 
 
 def paint(setup, cells):
@@ -89,7 +109,7 @@ def paint(setup, cells):
         parts.append((z, r, U, V, np.full_like(z, reg.rho), np.full_like(z, setup.region_e[k]), mass, ids,
                       np.full(z.size, m, dtype=np.int32)))
     n = sum(p[0].size for p in parts)
-    P = Particles(int(n * 1.05) + 64)   # grows when migration or splitting needs it
+    P = Particles(setup.layout, int(n * 1.05) + 64)   # grows when migration or splitting needs it
     if n:
         z, r, U, V, rho, e, mass, ids, mat = (np.concatenate(x) for x in zip(*parts))
         order = np.argsort(ids, kind="stable")   # a fixed order helps reproducibility
@@ -99,4 +119,8 @@ def paint(setup, cells):
         P.f[F_M, :n] = mass[order]
         P.ids[:n], P.mat[:n] = ids[order], mat[order]
         P.n = n
+        lay = setup.layout
+        for fld in lay.fields:
+            if fld.init is not None:
+                (P.f if fld.kind == "float" else P.iv)[lay.row[fld.name], :n] = fld.init(P, n, setup)
     return P

@@ -4,20 +4,17 @@ step/, the MPI in domain/ and io/."""
 import numpy as np
 
 from .diagnostics.ledger import Ledger, minima, totals
-from .diagnostics.timings import (C_HALO_B, C_MIG_B, S_BALANCE, S_HALO, S_MIGRATE, S_NODES, S_P2G, S_RED,
-                                  S_UPDATE, Timings)
+from .diagnostics.timings import C_MIG_B, S_BALANCE, S_MIGRATE, S_NODES, S_RED, S_UPDATE, Timings
 from .domain.balance import balanced_cuts, imbalance, predicted_counts
 from .domain.decomposition import Domain
-from .domain.halo import forward_exchange, reverse_exchange
 from .domain.migrate import migrate, redistribute, remove_marked
-from .particles import F_E, F_R, F_RHO, F_Z, Particles, paint
-from .step import D_U1, D_V1, G, N_ACC, N_NODE
-from .step.compatible import compatible_update, node_divergence, remap_velocity, velocity_update
-from .step.nodes import classify_nodes, node_force, node_values, pressure_gradient, velocity_divergence
-from .step.p2g import particle_to_grid
+from .fields import F_E, F_R, F_RHO, F_Z
+from .particles import Particles, paint
+from .schemes import SCHEMES
+from .step import G, N_ACC, N_NODE
 from .step.split import count_splits, split_particles
 from .step.update import (L_IE, L_KE, L_MASS, L_MIN_RHO, L_MR, L_MZ, L_OUT_IE, L_OUT_KE, L_OUT_MASS,
-                          L_OUT_MR, L_OUT_MZ, N_LEDGER, N_SUM, grid_to_particle_update)
+                          L_OUT_MR, L_OUT_MZ, N_LEDGER, N_SUM)
 
 
 class Breakdown(Exception):
@@ -33,12 +30,12 @@ class Simulation:
         if state is None:
             self.P = paint(setup, tuple(int(c) for c in dom.cells))
         else:
-            n = state.ids.size
-            self.P = P = Particles(int(n * 1.05) + 64)
-            P.f[:, :n], P.ids[:n], P.mat[:n], P.n = state.f, state.ids, state.mat, n
+            n = state.iv.shape[1]
+            self.P = P = Particles(setup.layout, int(n * 1.05) + 64)
+            P.f[:, :n], P.iv[:, :n], P.n = state.f, state.iv, n
             if not state.same_layout:
                 redistribute(dom, P, setup)   # another rank count or decomposition: by position
-        self.compat = setup.deck.numerics.force == "compatible"
+        self.scheme = SCHEMES[setup.deck.numerics.force]()
         self._allocate_grid()
         self.dest = np.zeros(self.P.capacity, dtype=np.int8)
         self.ledger = Ledger()
@@ -85,29 +82,12 @@ class Simulation:
         # local node index of the physical boundaries [z_lo, z_hi, r_lo, r_hi] on this rank, -1 if not here
         self.bnd = np.array([G if dom.at_zlo else -1, G + dom.ncz if dom.at_zhi else -1,
                              G if dom.at_rlo else -1, G + dom.ncr if dom.at_rhi else -1], dtype=np.int64)
+        self.r_node0 = self.setup.lo[1] + dom.or_ * self.setup.h     # r of local node row 0
 
     # ------------------------------------------------------------ stages
     def grid_stage(self):
-        """Stages I and II and the node derivatives, on the current particles."""
-        s, dom, P, T = self.setup, self.dom, self.P, self.timings
-        T.start()
-        smax, nbad = particle_to_grid(P.f, P.mat, P.n, s.eos_kind, s.eos_par, self.geo, self.ints, self.bc,
-                                      self.acc, self.mask, P.p, P.c, self.compat)
-        T.lap(S_P2G)
-        T.bytes(C_HALO_B, reverse_exchange(dom, self.acc, self.mask))
-        T.lap(S_HALO)
-        node_values(self.acc, self.mask, self.nodes, self.compat)
-        T.lap(S_NODES)
-        T.bytes(C_HALO_B, forward_exchange(dom, self.nodes, self.bc))
-        T.lap(S_HALO)
-        classify_nodes(self.nodes, self.cls, self.compat)
-        r_node0 = s.lo[1] + dom.or_ * s.h
-        max_div = pressure_gradient(self.nodes, self.cls, self.inv_h, self.acc, r_node0, s.h, s.alpha,
-                                    not self.compat)
-        if self.compat:
-            node_force(self.nodes, self.cls, self.acc, self.inv_h, r_node0, s.h, s.alpha, self.bnd, self.bc)
-        T.lap(S_NODES)
-        return smax, nbad, max_div
+        """Stages I and II and the node derivatives, on the current particles (the scheme's grid part)."""
+        return self.scheme.grid(self)
 
     def time_step(self, smax, nbad, max_div, t_stop):
         """Global dt = cfl h / max(c + |v|), limited by |divV| dt <= divv_limit (METHOD.md 3)."""
@@ -132,23 +112,11 @@ class Simulation:
         smax, nbad, max_div = self.grid_stage()
         dt = self.time_step(smax, nbad, max_div, t_stop)
         T.lap(S_RED)
-        r_node0 = s.lo[1] + dom.or_ * s.h
         smooth = self.smooth_every > 0 and (self.step_count + 1) % self.smooth_every == 0
         if self.dest.size < P.capacity:
             self.dest = np.zeros(P.capacity, dtype=np.int8)
         dt_asked = dt
-        if self.compat:
-            dt, nbad, first, n_leave = self._compatible_update(dt, smooth, r_node0)
-        else:
-            for _ in range(8):
-                div1 = velocity_divergence(self.nodes, self.cls, self.inv_h, self.acc, dt, r_node0, s.h, s.alpha)
-                shorter = self._divv_limited(div1, dt)
-                if shorter is None:
-                    break
-                dt = shorter
-            nbad, first, n_leave = grid_to_particle_update(
-                P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.nodes, self.geo, self.ints, dt, smooth,
-                self.B, self.B2, self.bc, self.dest, self.local)
+        dt, nbad, first, n_leave = self.scheme.update(self, dt, smooth)
         T.lap(S_UPDATE)
         if dt < dt_asked and dt < 1e-12 * max(s.t_end, 1e-300):     # the |divV| dt limit shortened it to nothing
             raise Breakdown(f"the time step vanished (dt = {dt:.3e}, shortened by the |divV| dt limit)")
@@ -159,15 +127,16 @@ class Simulation:
             where = next((w for w in where if w), "") if dom.rank == 0 else ""
             raise Breakdown(f"bad state after the update (NaN, rho <= 0 or e < 0) in {int(sums[N_SUM])} "
                             f"particle(s){': first ' + where if where else ''}")
-        P.swap()
+        P.commit(self.scheme.written)
         if n_leave:
             remove_marked(P, self.dest)
         if self.split_area > 0.0:
-            n_split = count_splits(P.f, P.ids, P.n, self.geo, self.split_area, self.split_gen)
+            n_split = count_splits(P.f, P.iv, P.n, self.geo, self.split_area, self.split_gen)
             if n_split:
                 P.reserve(P.n + 3 * n_split)
-                P.n = split_particles(P.f, P.ids, P.mat, P.n, self.geo, self.split_area, self.split_gen,
-                                      self.bc)
+                lay = P.layout
+                P.n = split_particles(P.f, P.iv, P.n, self.geo, self.split_area, self.split_gen, self.bc,
+                                      lay.split_rule, lay.parity_z, lay.parity_r)
         T.lap(S_UPDATE)
         self.n_far, self.dest, nbytes = migrate(dom, P, s, self.dest)
         T.bytes(C_MIG_B, nbytes)
@@ -185,7 +154,7 @@ class Simulation:
         T.end_step(self.step_count, self.P.n)
         return dt
 
-    def _divv_limited(self, div1, dt):
+    def divv_limited(self, div1, dt):
         """|divV| dt of the velocity after the step, div1 this rank's largest |divV|, stays within the
         limit (METHOD.md 3): None if it does on every rank, else the shorter dt to try."""
         T = self.timings
@@ -195,29 +164,6 @@ class Simulation:
         if div1 * dt <= 1.5 * self.divv_limit:
             return None
         return dt * self.divv_limit / (div1 * dt)
-
-    def _compatible_update(self, dt, smooth, r_node0):
-        """The energy-compatible step (step/compatible.py): velocities, their momentum on the nodes
-        (exchanged as the first deposit), the divergence of that node velocity, the rest of the update."""
-        s, dom, P, T = self.setup, self.dom, self.P, self.timings
-        for attempt in range(8):
-            if attempt:
-                self.grid_stage()    # the nodes again (rare: a few steps of a blast's start)
-            velocity_update(P.f, P.f_new, P.n, self.acc, self.nodes, self.geo, self.ints, dt, smooth, self.theta,
-                            self.bc)
-            T.lap(S_UPDATE)
-            T.bytes(C_HALO_B, reverse_exchange(dom, self.acc[..., D_V1:D_U1 + 1], self.no_mask))
-            T.lap(S_HALO)
-            remap_velocity(self.acc, self.nodes)
-            T.bytes(C_HALO_B, forward_exchange(dom, self.nodes, self.bc))
-            T.lap(S_HALO)
-            div1 = node_divergence(self.nodes, self.cls, self.inv_h, self.acc, r_node0, s.h, s.alpha)
-            shorter = self._divv_limited(div1, dt)
-            if shorter is None:
-                break
-            dt = shorter
-        return (dt,) + compatible_update(P.f, P.f_new, P.mat, P.n, P.p, P.c, self.acc, self.geo, self.ints, dt,
-                                         self.B, self.B2, self.bc, self.dest, self.local)
 
     def rebalance(self):
         """Move the cuts when max/mean particles per rank exceeds grid.balance_factor

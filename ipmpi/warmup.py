@@ -1,11 +1,16 @@
-"""Compile or load every jitted kernel on a tiny problem (numba's cache is then warm)."""
+"""Compile or load every jitted kernel that a deck can use, on tiny problems (numba's cache is then warm):
+each scheme of schemes.SCHEMES, with particle splitting and sub-point footprints, every equation of state
+(the laws are branches of one kernel), migration's pack/compact/append and the ledger."""
 import numpy as np
 
 _DECK = {
     "run": {"t_end": 1e-3},
     "grid": {"lo": [0.0, 0.0], "hi": [0.08, 0.08], "h": 0.01},
-    "materials": {"a": {"eos": "ideal_gas", "gamma": 1.4}},
-    "regions": [{"material": "a", "shape": "box", "lo": [0.0, 0.0], "hi": [0.04, 0.08], "rho": 1.0, "p": 1.0}],
+    "numerics": {"split_area": 0.5},
+    "materials": {"a": {"eos": "ideal_gas", "gamma": 1.4},
+                  "b": {"eos": "mie_gruneisen", "rho0": 8.93, "c0": 0.394, "s": 1.49, "gamma0": 2.0}},
+    "regions": [{"material": "a", "shape": "box", "lo": [0.0, 0.0], "hi": [0.04, 0.08], "rho": 1.0, "p": 1.0},
+                {"material": "b", "shape": "box", "lo": [0.04, 0.0], "hi": [0.06, 0.08], "rho": 8.93, "p": 0.0}],
 }
 
 
@@ -13,18 +18,25 @@ def warm():
     from mpi4py import MPI
 
     from .deck import Deck, resolve
-    from .domain.migrate import NB, append, compact, mark_migrants, pack
+    from .diagnostics.ledger import totals
+    from .domain.migrate import append, buffer_rows, compact, mark_migrants, pack
+    from .schemes import SCHEMES
     from .simulation import Simulation
 
-    setup = resolve(Deck.model_validate(_DECK), "warm-up", "warmup.h5")
-    sim = Simulation(setup, MPI.COMM_SELF)
-    sim.smooth_every = 2
-    for _ in range(2):
-        sim.advance(setup.t_end)
+    for force in SCHEMES:
+        for geometry in ("planar", "axisymmetric"):
+            deck = {**_DECK, "numerics": {**_DECK["numerics"], "force": force},
+                    "grid": {**_DECK["grid"], "geometry": geometry}}
+            setup = resolve(Deck.model_validate(deck), "warm-up", "warmup.h5")
+            sim = Simulation(setup, MPI.COMM_SELF)
+            sim.smooth_every = 2
+            for _ in range(2):
+                sim.advance(setup.t_end)
     P = sim.P
+    totals(P.f, P.n, np.zeros(5))
     dest = np.zeros(P.capacity, dtype=np.int8)
     mark_migrants(P.f, P.n, 0, 0.0, 100.0, np.array([0, 0, 4, 8], dtype=np.int64), dest)
-    buf = np.empty((NB, P.n))
-    c = pack(P.f, P.ids, P.mat, P.n, dest, 0, buf)
-    n = compact(P.f, P.ids, P.mat, P.n, dest)
-    append(P.f, P.ids, P.mat, 0, buf, min(c, n))
+    buf = np.empty((buffer_rows(P), P.n))
+    c = pack(P.f, P.iv, P.n, dest, 0, buf)
+    n = compact(P.f, P.iv, P.n, dest)
+    append(P.f, P.iv, 0, buf, min(c, n))

@@ -21,7 +21,7 @@ Model (G = the engine's ghost width in nodes, even cuts):
 - migration bytes per rank per step = c_m * E_c * phi, E_c = sum over the
   faces of the edge length in cells, phi = particles leaving through a face
   per edge cell per step (the particle flux: particles per cell times
-  u_n dt / h), c_m = bytes per migrated particle (theory: NB = 11 float64 = 88 B).
+  u_n dt / h), c_m = bytes per migrated particle (theory: NB = 12 float64 = 96 B: 8 float fields, the 2 int fields in two halves each).
 c_h and c_m are fitted (least squares through the origin) on the runs.
 
 Projected (a projection, not a measurement): the interior (busiest) rank of
@@ -44,11 +44,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from scaling_common import NOISE_NOTE, ROOT, block_dims, cores, launch  # noqa: E402
 
 from ipmpi.domain.decomposition import MIN_CELLS  # noqa: E402
-from ipmpi.domain.migrate import NB  # noqa: E402
+from ipmpi.fields import Layout  # noqa: E402
 from ipmpi.step import G, N_ACC, N_NODE  # noqa: E402
 
 HALO_FIELDS = N_ACC + 1 + N_NODE        # reverse: the accumulators + the mask; forward: the node fields
 C_H_THEORY = (G + 0.5) * HALO_FIELDS * 8
+NB = Layout().nf + 2 * Layout().ni       # the gas layout (fields.py)
 C_M_THEORY = NB * 8                     # migration buffer rows: the float fields, the id as two halves, the material
 U, V = 0.6, 0.3
 

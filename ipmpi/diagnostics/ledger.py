@@ -2,7 +2,7 @@
 import numpy as np
 from numba import njit
 
-from ..particles import F_E, F_M, F_RHO, F_U, F_V
+from ..fields import F_E, F_M, F_RHO, F_U, F_V
 
 LEDGER_COLUMNS = ("step", "time", "dt", "particles", "mass", "momentum_z", "momentum_r",
                   "internal_energy", "kinetic_energy", "total_energy",

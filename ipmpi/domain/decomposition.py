@@ -3,7 +3,7 @@ import numpy as np
 from mpi4py import MPI
 
 from ..deck import DeckError
-from ..particles import F_R, F_Z
+from ..fields import F_R, F_Z
 from ..step import G
 
 MIN_CELLS = G + 1   # a neighbour must own enough nodes to fill a ghost layer

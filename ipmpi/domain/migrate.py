@@ -11,7 +11,7 @@ import numpy as np
 from mpi4py import MPI
 from numba import njit
 
-from ..particles import F_R, F_Z, NF
+from ..fields import F_R, F_Z, I_ID
 from .decomposition import particle_cells
 
 STAY, TO_MINUS, TO_PLUS = 0, 1, 2
@@ -41,54 +41,61 @@ def mark_migrants(f, n, row, x0, inv_h, reach, dest):
     return n_minus, n_plus, n_far
 
 
-NB = NF + 3   # rows of a migration buffer: the float fields, the id in two 32-bit halves, the material
+def buffer_rows(P):
+    """Rows of a migration buffer: the float fields, then each int field in two 32-bit halves
+    (each exact in a float64; split children's ids carry a generation in bits 56..59, beyond
+    float64's 53-bit mantissa)."""
+    return P.f.shape[0] + 2 * P.iv.shape[0]
 
 
 @njit(cache=True)
-def pack(f, ids, mat, n, dest, code, buf):
-    """Copy the particles with dest == code into buf[:, :count].
-
-    Ids go as two 32-bit halves, each exact in a float64 (split children's ids
-    carry a generation in bits 56..59, beyond float64's 53-bit mantissa)."""
+def pack(f, iv, n, dest, code, buf):
+    """Copy the particles with dest == code into buf[:, :count] (rows: see buffer_rows)."""
+    nf = f.shape[0]
+    ni = iv.shape[0]
     c = 0
     for k in range(n):
         if dest[k] == code:
-            for s in range(NF):
+            for s in range(nf):
                 buf[s, c] = f[s, k]
-            buf[NF, c] = ids[k] >> 32
-            buf[NF + 1, c] = ids[k] & 0xFFFFFFFF
-            buf[NF + 2, c] = mat[k]
+            for s in range(ni):
+                buf[nf + 2 * s, c] = iv[s, k] >> 32
+                buf[nf + 2 * s + 1, c] = iv[s, k] & 0xFFFFFFFF
             c += 1
     return c
 
 
 @njit(cache=True)
-def compact(f, ids, mat, n, dest):
+def compact(f, iv, n, dest):
     """Keep the particles with dest == 0, in order; returns their count."""
+    nf = f.shape[0]
+    ni = iv.shape[0]
     c = 0
     for k in range(n):
         if dest[k] == 0:
             if c != k:
-                for s in range(NF):
+                for s in range(nf):
                     f[s, c] = f[s, k]
-                ids[c] = ids[k]
-                mat[c] = mat[k]
+                for s in range(ni):
+                    iv[s, c] = iv[s, k]
             c += 1
     return c
 
 
 @njit(cache=True)
-def append(f, ids, mat, n, buf, count):
+def append(f, iv, n, buf, count):
+    nf = f.shape[0]
+    ni = iv.shape[0]
     for c in range(count):
-        for s in range(NF):
+        for s in range(nf):
             f[s, n + c] = buf[s, c]
-        ids[n + c] = (np.int64(buf[NF, c]) << 32) | np.int64(buf[NF + 1, c])
-        mat[n + c] = np.int32(buf[NF + 2, c])
+        for s in range(ni):
+            iv[s, n + c] = (np.int64(buf[nf + 2 * s, c]) << 32) | np.int64(buf[nf + 2 * s + 1, c])
     return n + count
 
 
 def remove_marked(P, dest):
-    P.n = compact(P.f, P.ids, P.mat, P.n, dest)
+    P.n = compact(P.f, P.iv, P.n, dest)
 
 
 def migrate(dom, P, setup, dest):
@@ -109,17 +116,17 @@ def migrate(dom, P, setup, dest):
         n_far += far
         out = {}
         for code, count in ((TO_MINUS, nm), (TO_PLUS, npl)):
-            buf = np.empty((NB, count))
-            pack(P.f, P.ids, P.mat, P.n, dest, code, buf)
+            buf = np.empty((buffer_rows(P), count))
+            pack(P.f, P.iv, P.n, dest, code, buf)
             out[code] = buf
         if nm or npl:
-            P.n = compact(P.f, P.ids, P.mat, P.n, dest)
+            P.n = compact(P.f, P.iv, P.n, dest)
         # counts first, then the particles, both directions
         incoming = []
         for code, to, frm in ((TO_MINUS, minus, plus), (TO_PLUS, plus, minus)):
             cnt = dom.cart.sendrecv(out[code].shape[1], dest=to, source=frm)
             cnt = 0 if cnt is None else cnt
-            recv = np.empty((NB, cnt))
+            recv = np.empty((buffer_rows(P), cnt))
             dom.cart.Sendrecv(np.ascontiguousarray(out[code]), dest=to, recvbuf=recv, source=frm)
             sent += out[code].nbytes
             incoming.append(recv)
@@ -129,7 +136,7 @@ def migrate(dom, P, setup, dest):
             dest = np.zeros(P.capacity, dtype=np.int8)
         for buf in incoming:
             if buf.shape[1]:
-                P.n = append(P.f, P.ids, P.mat, P.n, buf, buf.shape[1])
+                P.n = append(P.f, P.iv, P.n, buf, buf.shape[1])
     return n_far, dest, sent
 
 
@@ -140,13 +147,14 @@ def redistribute(dom, P, setup):
     Afterwards each rank's particles are sorted by id, so the order does not
     depend on where the particles came from.  Returns the bytes this rank sent."""
     n = P.n
+    nf, ni = P.f.shape[0], P.iv.shape[0]
+    NB = nf + 2 * ni
     to = dom.owner_of_cells(*particle_cells(P, setup))
     order = np.argsort(to, kind="stable")
     send = np.empty((n, NB))
-    send[:, :NF] = P.f[:, :n][:, order].T
-    send[:, NF] = P.ids[:n][order] >> 32
-    send[:, NF + 1] = P.ids[:n][order] & 0xFFFFFFFF
-    send[:, NF + 2] = P.mat[:n][order]
+    send[:, :nf] = P.f[:, :n][:, order].T
+    send[:, nf::2] = (P.iv[:, :n][:, order] >> 32).T
+    send[:, nf + 1::2] = (P.iv[:, :n][:, order] & 0xFFFFFFFF).T
     counts = np.bincount(to, minlength=dom.size).astype(np.int64)
     recv_counts = np.empty_like(counts)
     dom.world.Alltoall(counts, recv_counts)
@@ -155,11 +163,10 @@ def redistribute(dom, P, setup):
     sdispl = np.concatenate([[0], np.cumsum(counts)[:-1]]) * NB
     rdispl = np.concatenate([[0], np.cumsum(recv_counts)[:-1]]) * NB
     dom.world.Alltoallv([send, counts * NB, sdispl, MPI.DOUBLE], [recv, recv_counts * NB, rdispl, MPI.DOUBLE])
-    ids = (recv[:, NF].astype(np.int64) << 32) | recv[:, NF + 1].astype(np.int64)
-    keep = np.argsort(ids, kind="stable")
+    iv = (recv[:, nf::2].astype(np.int64) << 32) | recv[:, nf + 1::2].astype(np.int64)
+    keep = np.argsort(iv[:, I_ID], kind="stable")
     P.reserve(total)
     P.n = total
-    P.f[:, :total] = recv[keep, :NF].T
-    P.ids[:total] = ids[keep]
-    P.mat[:total] = recv[keep, NF + 2].astype(np.int32)
+    P.f[:, :total] = recv[keep, :nf].T
+    P.iv[:, :total] = iv[keep].T
     return int((counts.sum() - counts[dom.rank]) * NB * 8)

@@ -3,7 +3,8 @@
 A checkpoint is its own HDF5 file beside the output, ``<output stem>.chk<step>.h5``,
 written collectively into ``<name>.part`` and renamed only when complete, so a
 job that dies while writing one leaves every earlier checkpoint whole.  It
-holds the full particle state (every float field bit for bit, ids, materials),
+holds the full particle state (every field of the run's layout, fields.py, bit for bit, as a named
+dataset ``particles/<name>``),
 the step, time, cuts of the decomposition and each rank's particle count (so
 a restart on the same ranks continues bitwise), the ledger so far, the timing
 history, the resolved deck, and the output file's snapshot count.
@@ -21,8 +22,7 @@ import numpy as np
 from .. import __version__
 from ..deck import DeckError
 from ..diagnostics.ledger import LEDGER_COLUMNS
-from ..particles import NF
-from .snapshots import PARTICLE_FIELDS
+from ..fields import CORE_FLOAT, FLOAT
 
 KIND = "ipmpi-checkpoint"
 
@@ -73,13 +73,12 @@ def write_checkpoint(sim, out_count, keep):
         a["snapshot_count"] = out_count
         a["n_far"] = int(comm.allreduce(sim.n_far))
         a["complete"] = False
-        ds = f.create_dataset("f", shape=(NF, total), dtype=np.float64)
-        di = f.create_dataset("id", shape=(total,), dtype=np.int64)
-        dm = f.create_dataset("material", shape=(total,), dtype=np.int32)
-        if n:
-            ds[:, off:off + n] = P.f[:, :n]
-            di[off:off + n] = P.ids[:n]
-            dm[off:off + n] = P.mat[:n]
+        grp = f.create_group("particles")
+        lay = P.layout
+        for fld in lay.fields:
+            ds = grp.create_dataset(fld.name, shape=(total,), dtype=np.float64 if fld.kind == FLOAT else np.int64)
+            if n:
+                ds[off:off + n] = lay.get(P, fld.name, n)
         _write_table(f, "ledger", sim.ledger.table(), dom.rank == 0)
         g = f.create_group("timing_history")
         _write_history(g, sim.timings, dom.rank == 0)
@@ -144,12 +143,14 @@ def read_state(path, comm, setup, size_dims):
             st.snapshot_count = int(a["snapshot_count"])
             st.n_far = int(a["n_far"])
             counts, cuts, dims = a["rank_counts"], (a["cuts_z"], a["cuts_r"]), tuple(a["decomposition"])
-            fields = f["f"]
-            ids, mat = f["id"], f["material"]
+            if "particles" in f:
+                source = f["particles"]
+            else:       # the first checkpoint format: an unnamed (8, n) matrix in the core fields' order
+                source = {name: _Row(f["f"], k) for k, name in enumerate(CORE_FLOAT)}
+                source.update({"id": f["id"], "material": f["material"]})
             ledger = {k: f["ledger"][k][:] for k in f["ledger"]}
             hist = f["timing_history"]
             st.history = (hist["step"][:], hist["max"][:], hist["mean"][:])
-            rows = None
         elif "snapshots" in f and "ipmpi_version" in a:
             _check_grid(path, a, setup)
             names = [k for k in sorted(f["snapshots"]) if f["snapshots"][k].attrs.get("complete", False)]
@@ -163,10 +164,7 @@ def read_state(path, comm, setup, size_dims):
             counts = g.attrs.get("rank_counts")
             cuts = (g.attrs.get("cuts_z"), g.attrs.get("cuts_r"))
             dims = tuple(g.attrs["decomposition"]) if "decomposition" in g.attrs else None
-            part = g["particles"]
-            fields, ids, mat = None, part["id"], part["material"]
-            rows = [part[name] for name, _ in PARTICLE_FIELDS]
-            rows_index = [row for _, row in PARTICLE_FIELDS]
+            source = g["particles"]
             led = f["ledger"] if "ledger" in f else None
             if led is None:
                 raise DeckError(path, None, "--restart: the output file has no ledger (it was cut off while writing)")
@@ -176,7 +174,12 @@ def read_state(path, comm, setup, size_dims):
             st.history = _history_from_output(f["timings"], st.step) if "timings" in f else None
         else:
             raise DeckError(path, None, "--restart: neither an ipmpi checkpoint nor an ipmpi output file")
-        total = int(ids.shape[0])
+        total = int(source["id"].shape[0])
+        lay = setup.layout
+        for fld in lay.fields:
+            if fld.name not in source and fld.default is None:
+                raise DeckError(path, None, f"--restart: the file has no particle field '{fld.name}', which this "
+                                f"run needs and which has no default (fields: {', '.join(sorted(source))})")
         ranks, want_dims = size_dims
         st.same_layout = (counts is not None and len(counts) == ranks and dims is not None
                           and tuple(int(x) for x in dims) == tuple(want_dims) and cuts[0] is not None)
@@ -189,22 +192,29 @@ def read_state(path, comm, setup, size_dims):
             lo, hi = total * rank // ranks, total * (rank + 1) // ranks
             n = hi - lo
             st.cuts = None
-        st.f = np.zeros((NF, n))
-        if n:
-            if fields is not None:
-                st.f[:, :] = fields[:, lo:lo + n]
+        st.f = np.zeros((lay.nf, n))
+        st.iv = np.zeros((lay.ni, n), dtype=np.int64)
+        for fld in lay.fields:
+            dst = (st.f if fld.kind == FLOAT else st.iv)[lay.row[fld.name]]
+            if fld.name in source:
+                if n:
+                    dst[:] = source[fld.name][lo:lo + n]
             else:
-                for src, row in zip(rows, rows_index):
-                    st.f[row] = src[lo:lo + n]
-            st.ids = ids[lo:lo + n].astype(np.int64)
-            st.mat = mat[lo:lo + n].astype(np.int32)
-        else:
-            st.ids = np.zeros(0, dtype=np.int64)
-            st.mat = np.zeros(0, dtype=np.int32)
+                dst[:] = fld.default      # a field this file predates: the registry's default
         st.ledger_rows = [tuple(float(ledger[c][k]) for c in LEDGER_COLUMNS) for k in range(len(ledger["step"]))] \
             if all(c in ledger for c in LEDGER_COLUMNS) else _old_ledger(ledger)
         st.path = path
     return st
+
+
+class _Row:
+    """One row of the first checkpoint format's (8, n) matrix, read like a 1-D dataset."""
+
+    def __init__(self, ds, k):
+        self.ds, self.k, self.shape = ds, k, ds.shape[1:]
+
+    def __getitem__(self, sl):
+        return self.ds[self.k, sl]
 
 
 def _old_ledger(ledger):

@@ -14,13 +14,19 @@ import h5py
 import numpy as np
 
 from .. import __version__
-from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
+from ..step import N_PT, N_U, N_V
 
 # tests set IPMPI_FAULT_KILL_SNAPSHOT=N to kill the process in the middle of writing snapshot N
 _KILL_AT = int(os.environ.get("IPMPI_FAULT_KILL_SNAPSHOT", "-1"))
 
-PARTICLE_FIELDS = (("mass", F_M), ("z", F_Z), ("r", F_R), ("u", F_U), ("v", F_V),
-                   ("rho", F_RHO), ("e", F_E), ("q", F_Q))
+
+
+def particle_columns(P, p, n):
+    """(name, data, dtype) of every particle dataset of a snapshot: the registry's snapshot fields
+    (fields.py) and the pressure p of the state, which is derived, not stored."""
+    lay = P.layout
+    cols = [(f.name, lay.get(P, f.name, n), np.dtype(f.dtype)) for f in lay.snapshot_fields()]
+    return cols[:10] + [("p", p[:n], np.dtype(np.float64))] + cols[10:]
 
 
 class OutputFile:
@@ -89,9 +95,7 @@ class OutputFile:
             g.attrs["decomposition"] = np.array(dom.dims)
             g.attrs["cuts_z"], g.attrs["cuts_r"] = dom.bz, dom.br
             part = g.create_group("particles")
-            cols = [("id", P.ids[:n], np.int64), ("material", P.mat[:n], np.int32), ("p", p[:n], np.float64)]
-            cols += [(name, P.f[row, :n], np.float64) for name, row in PARTICLE_FIELDS]
-            for k, (name, data, dtype) in enumerate(cols):
+            for k, (name, data, dtype) in enumerate(particle_columns(P, p, n)):
                 ds = part.create_dataset(name, shape=(total,), dtype=dtype)
                 if n:
                     ds[off:off + n] = data
@@ -103,8 +107,9 @@ class OutputFile:
             r0, r1 = dom.own_r
             gz, gr = dom.oz + z0, dom.or_ + r0
             shape = (setup.nz + 1, setup.nr + 1)
-            for name, data, dtype in (("p", nodes[..., 0], np.float64), ("u", nodes[..., 1], np.float64),
-                                      ("v", nodes[..., 2], np.float64), ("node_class", cls, np.int8)):
+            # grid/p is always a node pressure, sum w pt / sum w, in every scheme (step/__init__.py's slots)
+            for name, data, dtype in (("p", nodes[..., N_PT], np.float64), ("u", nodes[..., N_U], np.float64),
+                                      ("v", nodes[..., N_V], np.float64), ("node_class", cls, np.int8)):
                 ds = grid.create_dataset(name, shape=shape, dtype=dtype)
                 ds[gz:gz + (z1 - z0), gr:gr + (r1 - r0)] = np.ascontiguousarray(data[z0:z1, r0:r1])
             self._write_ledger(f, ledger)

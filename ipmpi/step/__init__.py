@@ -10,10 +10,14 @@ G = 5  # ghost width: footprint reach (2) + classes (1) + stencil (1) + compatib
 
 # node classes (seed Fig. 3.3)
 VACUUM, INTERIOR, CONTACT, FREE = 0, 1, 2, 3
-# node value slots: pressure, velocity, mass-averaged specific kinetic energy, density, material set
-N_PT, N_U, N_V, N_K, N_RHO, N_MASK = range(6)
-N_NODE = 6
+# node value slots, each meaning one thing in every scheme (snapshots write N_PT, N_U, N_V as grid/p, u, v):
+#   N_PT  pressure sum w pt / sum w (seed 3.1)        N_U, N_V  velocity, momentum / mass (METHOD.md 3)
+#   N_K   mass-averaged specific kinetic energy       N_RHO     density sum w M / sum w V
+#   N_PV  pressure-volume sum w V pt (the compatible force's P, nodes.node_force)
+#   N_M   node mass sum w M                           N_MASK    the set of materials (a bit each), last
+N_PT, N_U, N_V, N_K, N_RHO, N_PV, N_M, N_MASK = range(8)
+N_NODE = 8
 # accumulator slots (particle -> grid sums), reused for the node derivatives
-A_W, A_WPT, A_WM, A_WMU, A_WMV, A_WMK, A_WVOL = range(7)
+A_W, A_WPT, A_WM, A_WMU, A_WMV, A_WMK, A_WVOL, A_WPV = range(8)
 D_DPTDZ, D_DPTDR, D_DUDZ, D_DVDR, D_V1, D_U1, D_HOOP = range(7)
-N_ACC = 7
+N_ACC = 8

@@ -31,8 +31,8 @@ divV from U + dt a at nodes of small mass).
 """
 from numba import njit
 
-from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
-from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, D_U1, D_V1, G, N_K, N_RHO, N_U, N_V, VACUUM
+from ..fields import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
+from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, D_U1, D_V1, G, N_K, N_M, N_U, N_V, VACUUM
 from .footprint import footprint, reflecting, sub_cell
 from .nodes import _velocity_derivative
 from .update import _store, reset_ledger, smoothed_start, viscosity
@@ -99,11 +99,11 @@ def velocity_update(f, f_new, n, d, nodes, geo, ints, dt, smooth, theta, bc):
 
 @njit(cache=True)
 def remap_velocity(d, nodes):
-    """Node velocity U* = sum w M U* / m into the nodes' U, V slots (N_RHO holds m in this form)."""
+    """Node velocity U* = sum w M U* / m into the nodes' U, V slots (m = sum w M, the N_M slot)."""
     nz, nr = d.shape[0], d.shape[1]
     for i in range(nz):
         for j in range(nr):
-            m = nodes[i, j, N_RHO]
+            m = nodes[i, j, N_M]
             if m > 0.0:
                 nodes[i, j, N_U] = d[i, j, D_U1] / m
                 nodes[i, j, N_V] = d[i, j, D_V1] / m
@@ -147,7 +147,7 @@ def node_divergence(nodes, cls, inv_h, d, r_node0, h, alpha):
 
 
 @njit(cache=True)
-def compatible_update(f, f_new, mat, n, pres, sound, d, geo, ints, dt, B, B2, bc, dest, ledger):
+def compatible_update(f, f_new, mat, e_min, n, pres, sound, d, geo, ints, dt, B, B2, bc, dest, ledger):
     """divV = sum w (D U*), rho1 = rho / (1 + divV dt), e1 = es - (p + q)/rho divV dt, q1, and the move
     z1 = z + U1 dt with U1, es from velocity_update (in f_new).  Returns as grid_to_particle_update."""
     h, alpha = geo[2], geo[5]
@@ -182,7 +182,8 @@ def compatible_update(f, f_new, mat, n, pres, sound, d, geo, ints, dt, B, B2, bc
         rho1 = rho / (1.0 + divV * dt)
         e1 = f_new[F_E, k] - (pres[k] + f[F_Q, k]) / rho * divV * dt
         q1 = viscosity(rho, rho1, sound[k], h, dUdz + dVdr, B, B2)
-        bad, gone = _store(f_new, k, z + U1 * dt, r + V1 * dt, U1, V1, rho1, e1, q1, M, geo, bc, dest, ledger)
+        bad, gone = _store(f_new, k, z + U1 * dt, r + V1 * dt, U1, V1, rho1, e1, q1, M, e_min[mat[k]], geo, bc,
+                           dest, ledger)
         if bad:
             if nbad == 0:
                 first_bad = k

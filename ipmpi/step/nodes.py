@@ -4,27 +4,27 @@ import numpy as np
 from numba import njit
 
 from ..deck import BC_OUTFLOW
-from . import (A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WVOL, CONTACT, D_DPTDR, D_DPTDZ, D_DUDZ,
-               D_DVDR, D_U1, D_V1, FREE, G, INTERIOR, N_K, N_MASK, N_PT, N_RHO, N_U, N_V, VACUUM)
+from . import (A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WPV, A_WVOL, CONTACT, D_DPTDR, D_DPTDZ, D_DUDZ,
+               D_DVDR, D_U1, D_V1, FREE, G, INTERIOR, N_K, N_M, N_MASK, N_PT, N_PV, N_RHO, N_U, N_V, VACUUM)
 
 
 @njit(cache=True)
 def node_values(acc, mask, nodes, compat):
-    """pt = sum w pt / sum w (seed 3.1); U, V = momentum / mass (METHOD.md 3); K likewise by mass.
-    compat (compatible force, see node_force): N_PT keeps the sum w V pt and N_RHO the node mass sum w M."""
+    """pt = sum w pt / sum w (seed 3.1); U, V = momentum / mass (METHOD.md 3); K likewise by mass;
+    rho = sum w M / sum w V; the mass m = sum w M.  compat (compatible force, see node_force): also
+    the pressure-volume sum P = sum w V pt into N_PV.  Every slot means the same in both forms."""
     nz, nr = mask.shape
     for i in range(nz):
         for j in range(nr):
             w, wm = acc[i, j, A_W], acc[i, j, A_WM]
-            if compat:
-                nodes[i, j, N_PT] = acc[i, j, A_WPT]
-            else:
-                nodes[i, j, N_PT] = acc[i, j, A_WPT] / w if w > 0.0 else 0.0
+            nodes[i, j, N_PT] = acc[i, j, A_WPT] / w if w > 0.0 else 0.0
+            nodes[i, j, N_PV] = acc[i, j, A_WPV] if compat else 0.0
+            nodes[i, j, N_M] = wm
             if wm > 0.0:
                 nodes[i, j, N_U] = acc[i, j, A_WMU] / wm
                 nodes[i, j, N_V] = acc[i, j, A_WMV] / wm
                 nodes[i, j, N_K] = acc[i, j, A_WMK] / wm
-                nodes[i, j, N_RHO] = wm if compat else wm / acc[i, j, A_WVOL]
+                nodes[i, j, N_RHO] = wm / acc[i, j, A_WVOL]
             else:
                 nodes[i, j, N_RHO] = 0.0
                 nodes[i, j, N_U] = 0.0
@@ -79,7 +79,7 @@ def fill_boundary_ghosts(nodes, axis, side, kind, b):
 
 
 @njit(cache=True)
-def classify_nodes(nodes, cls, compat):
+def classify_nodes(nodes, cls):
     """Node classes (seed Fig. 3.3, METHOD.md 10: the 8 surrounding nodes), then
     pt = 0 on free and vacuum nodes (gas: the free surface carries no pressure)."""
     nz, nr = cls.shape
@@ -103,9 +103,7 @@ def classify_nodes(nodes, cls, compat):
             else:
                 cls[i, j] = INTERIOR
     # pt = 0 after all classes are known (the classes read the masks, never pt); the compatible
-    # force keeps the pressure sums of free nodes: their partial sums are the free surface
-    if compat:
-        return
+    # force's pressure-volume sums N_PV of free nodes are kept: their partial sums are the free surface
     for i in range(nz):
         for j in range(nr):
             if cls[i, j] == FREE or cls[i, j] == VACUUM:
@@ -268,7 +266,7 @@ def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
         for j in range(nr):
             Fz = 0.0
             Fr = 0.0
-            m = nodes[i, j, N_RHO]       # node mass, see node_values (compatible mode)
+            m = nodes[i, j, N_M]         # node mass sum w M
             if not (2 <= i < nz - 2 and 2 <= j < nr - 2 and m > 0.0):
                 d[i, j, D_DPTDZ] = 0.0
                 d[i, j, D_DPTDR] = 0.0
@@ -278,25 +276,25 @@ def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
                     and cls[i, j + 1] != FREE and i - 1 > bz_lo and (bz_hi < 0 or i + 1 < bz_hi)
                     and j - 1 > br_lo and (br_hi < 0 or j + 1 < br_hi)
                     and (alpha == 0.0 or r_node0 + (j - 1) * h > 0.5 * h)):
-                Fz = 0.5 * inv_h * (nodes[i - 1, j, N_PT] - nodes[i + 1, j, N_PT])
+                Fz = 0.5 * inv_h * (nodes[i - 1, j, N_PV] - nodes[i + 1, j, N_PV])
                 if alpha != 0.0:
                     rj = r_node0 + j * h
-                    Fr = 0.5 * inv_h * rj * (nodes[i, j - 1, N_PT] / (rj - h) - nodes[i, j + 1, N_PT] / (rj + h))
+                    Fr = 0.5 * inv_h * rj * (nodes[i, j - 1, N_PV] / (rj - h) - nodes[i, j + 1, N_PV] / (rj + h))
                 else:
-                    Fr = 0.5 * inv_h * (nodes[i, j - 1, N_PT] - nodes[i, j + 1, N_PT])
+                    Fr = 0.5 * inv_h * (nodes[i, j - 1, N_PV] - nodes[i, j + 1, N_PV])
                 d[i, j, D_DPTDZ] = -Fz / m
                 d[i, j, D_DPTDR] = -Fr / m
                 continue
             for s in range(-1, 2):
                 # F_z: the weight of U[i, j] in dU/dz at [i + s, j]
                 kk = i + s
-                Pk = nodes[kk, j, N_PT]
+                Pk = nodes[kk, j, N_PV]
                 if Pk != 0.0 and not (bz_lo >= 0 and kk < bz_lo) and not (bz_hi >= 0 and kk > bz_hi):
                     Fz += Pk * _adjoint_weight(cls[kk - 1, j], cls[kk, j], cls[kk + 1, j], s, kk, bz_lo, bz_hi,
                                                inv_h, 1.0, 1.0, 1.0)
                 # F_r: the weight of V[i, j] in the radial part of the divergence at [i, j + s]
                 kk = j + s
-                Pk = nodes[i, kk, N_PT]
+                Pk = nodes[i, kk, N_PV]
                 if Pk != 0.0 and not (br_lo >= 0 and kk < br_lo) and not (br_hi >= 0 and kk > br_hi):
                     fm, f0, fp = 1.0, 1.0, 1.0
                     if alpha != 0.0:

@@ -6,13 +6,13 @@ import numpy as np
 from numba import njit
 
 from ..materials.eos import pressure_sound
-from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
+from ..fields import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
 from .footprint import acting_density, footprint, reflecting, sub_cell
-from . import A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WVOL
+from . import A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WPV, A_WVOL
 
 
 @njit(cache=True, inline="always")
-def _deposit(acc, mask, li, lj, wz0, wz1, wr0, wr1, pt, M, U, V, K, Vol, bit):
+def _deposit(acc, mask, li, lj, wz0, wz1, wr0, wr1, pt, ptv, M, U, V, K, Vol, bit):
     """Bilinear sums of one (sub-)point on the 4 nodes of its cell."""
     for a in range(2):
         wz = wz1 if a == 1 else wz0
@@ -28,11 +28,12 @@ def _deposit(acc, mask, li, lj, wz0, wz1, wr0, wr1, pt, M, U, V, K, Vol, bit):
             acc[ii, jj, A_WMV] += wM * V
             acc[ii, jj, A_WMK] += wM * K
             acc[ii, jj, A_WVOL] += w * Vol
+            acc[ii, jj, A_WPV] += w * ptv
             mask[ii, jj] |= bit
 
 
 @njit(cache=True)
-def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_out, c_out, compat):
+def particle_to_grid(f, mat, n, eos_kind, eos_par, e_min, geo, ints, bc, acc, mask, p_out, c_out, compat):
     """Deposit bilinear (cloud-in-cell) sums of each particle (each of its sub-points) on the 4 nodes around it.
 
     acc[..., A_W] = sum w, A_WPT = sum w pt (seed 3.1, pt = p + q; weighting by
@@ -44,7 +45,8 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_o
     geo = [z0, r0, h, zhi, rhi, alpha], ints = [nz, nr, oz, or_] (grid cells, local node origin).
     p_out, c_out get each particle's pressure and sound speed.  A sub-point mirrored back at a
     wall or the axis (bc: the four boundary kinds) carries the mirror image's reversed normal velocity.
-    compat: A_WPT collects sum w V pt instead, V the particle's (acting) volume (nodes.node_force).
+    compat: A_WPV also collects sum w V pt, V the particle's own volume M / rho (nodes.node_force; 0 otherwise).
+    A particle is bad if its rho <= 0, its e is below its material's e_min, or pt or c + |v| is not finite.
     Returns the largest signal speed c + |v| and the number of bad particles.
     """
     acc[:] = 0.0
@@ -68,18 +70,17 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, geo, ints, bc, acc, mask, p_o
         s = c + math.sqrt(U * U + V * V)
         if s > smax:
             smax = s
-        if not (rho > 0.0 and e >= 0.0 and math.isfinite(pt) and math.isfinite(s)):
+        if not (rho > 0.0 and e >= e_min[m] and math.isfinite(pt) and math.isfinite(s)):
             nbad += 1
         z = f[F_Z, k]
         r = f[F_R, k]
         nv, side = footprint(M, rho, r, alpha, h)
         bit = np.int32(1 << m)
         Vol = M / acting_density(M, rho, r, alpha, side)
-        if compat:
-            pt *= M / rho   # compatible force: A_WPT = sum w V pt, V the particle's own volume (nodes.node_force)
+        ptv = pt * (M / rho) if compat else 0.0   # compatible force: A_WPV = sum w V pt (nodes.node_force)
         ns = nv * nv
         ws = 1.0 / ns
         for sp in range(ns):
             li, lj, fz, fr, sgz, sgr, _ = sub_cell(z, r, sp, nv, side, geo, ints, refl)
-            _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, M, sgz * U, sgr * V, K, Vol, bit)
+            _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, ptv, M, sgz * U, sgr * V, K, Vol, bit)
     return smax, nbad

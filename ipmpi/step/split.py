@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..particles import F_M, F_R, F_RHO, F_U, F_V, F_Z, NF
+from ..fields import COPY, F_M, F_R, F_RHO, F_Z, HALVE, I_ID, SHARE
 from .footprint import mirror, reflecting
 
 GEN_SHIFT = 56
@@ -23,44 +23,50 @@ BASE_MASK = (np.int64(1) << GEN_SHIFT) - 1
 
 
 @njit(cache=True, inline="always")
-def _area_to_split(f, ids, k, alpha, limit, max_gen):
+def _area_to_split(f, iv, k, alpha, limit, max_gen):
     """The particle's area if it is to be split, else 0."""
     rho = f[F_RHO, k]
     d = f[F_R, k] if alpha != 0.0 else 1.0
     if d <= 0.0 or rho <= 0.0:
         return 0.0
     A = f[F_M, k] / (rho * d)
-    if A <= limit or ((ids[k] >> GEN_SHIFT) & 0xF) >= max_gen:
+    if A <= limit or ((iv[I_ID, k] >> GEN_SHIFT) & 0xF) >= max_gen:
         return 0.0
     return A
 
 
 @njit(cache=True)
-def count_splits(f, ids, n, geo, split_area, max_gen):
+def count_splits(f, iv, n, geo, split_area, max_gen):
     limit = split_area * geo[2] * geo[2]
     c = 0
     for k in range(n):
-        if _area_to_split(f, ids, k, geo[5], limit, max_gen) > 0.0:
+        if _area_to_split(f, iv, k, geo[5], limit, max_gen) > 0.0:
             c += 1
     return c
 
 
 @njit(cache=True)
-def split_particles(f, ids, mat, n, geo, split_area, max_gen, bc):
-    """Split stretched particles in place (f must have room for 3 more per split); returns the new count.
-    A child placed beyond a wall or the axis is mirrored back with its normal velocity reversed,
-    as the mirror image of the parent's child would be (bc: the four boundary kinds)."""
+def split_particles(f, iv, n, geo, split_area, max_gen, bc, rule, parity_z, parity_r):
+    """Split stretched particles in place (f and iv must have room for 3 more per split); returns the
+    new count.  Each float row follows its field's split rule (fields.py: rule, parity_z, parity_r
+    per row): COPY the parent's value, SHARE it by the child's mass share, HALVE it; z and r are
+    placed here.  Int rows are copied, and the id is new.  A child placed beyond a wall or the axis
+    is mirrored back, and the rows of odd parity across that line (the normal velocity) reversed, as
+    the mirror image of the parent's child would be (bc: the four boundary kinds)."""
     z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
     limit = split_area * h * h
     rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
+    nf = f.shape[0]
+    ni = iv.shape[0]
+    par = np.empty(nf)          # the parent's float values (its slot is child 0's)
     m = n
     for k in range(n):
-        A = _area_to_split(f, ids, k, alpha, limit, max_gen)
+        A = _area_to_split(f, iv, k, alpha, limit, max_gen)
         if A == 0.0:
             continue
-        M = f[F_M, k]
         r = f[F_R, k]
-        gen = (ids[k] >> GEN_SHIFT) & 0xF
+        pid = iv[I_ID, k]
+        gen = (pid >> GEN_SHIFT) & 0xF
         q = 0.25 * math.sqrt(A)
         z = f[F_Z, k]
         z0m, sz0 = mirror(z - q, z0, zhi, rz_lo, rz_hi)
@@ -69,24 +75,35 @@ def split_particles(f, ids, mat, n, geo, split_area, max_gen, bc):
         r1m, sr1 = mirror(r + q, r0, rhi, rr_lo, rr_hi)
         zs, sz = (z0m, z1m), (sz0, sz1)
         rs, sr = (r0m, r1m), (sr0, sr1)
-        U, V = f[F_U, k], f[F_V, k]
         wsum = 2.0 * (rs[0] + rs[1]) if alpha != 0.0 else 4.0
-        base = (ids[k] & BASE_MASK) * 4 + 1
+        base = (pid & BASE_MASK) * 4 + 1
         new_gen = np.int64(gen + 1) << GEN_SHIFT
+        for s in range(nf):
+            par[s] = f[s, k]
         c = 0
         for a in range(2):
             for b in range(2):
                 slot = k if c == 0 else m + c - 1
+                share = (rs[b] if alpha != 0.0 else 1.0) / wsum
+                for s in range(nf):
+                    x = par[s]
+                    rl = rule[s]
+                    if rl == COPY or rl == HALVE:
+                        if parity_z[s] < 0.0:
+                            x = sz[a] * x
+                        if parity_r[s] < 0.0:
+                            x = sr[b] * x
+                        if rl == HALVE:
+                            x = 0.5 * x
+                    elif rl == SHARE:
+                        x = x * share
+                    f[s, slot] = x
                 if slot != k:
-                    for s in range(NF):
-                        f[s, slot] = f[s, k]
-                    mat[slot] = mat[k]
+                    for s in range(ni):
+                        iv[s, slot] = iv[s, k]
                 f[F_Z, slot] = zs[a]
                 f[F_R, slot] = rs[b]
-                f[F_U, slot] = sz[a] * U
-                f[F_V, slot] = sr[b] * V
-                f[F_M, slot] = M * ((rs[b] if alpha != 0.0 else 1.0) / wsum)
-                ids[slot] = new_gen | (base + c)
+                iv[I_ID, slot] = new_gen | (base + c)
                 c += 1
         m += 3
     return m

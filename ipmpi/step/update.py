@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit
 
 from ..deck import BC_OUTFLOW
-from ..particles import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
+from ..fields import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
 from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_V1, N_K, N_U, N_V
 from .footprint import acting_density, footprint, reflecting, sub_cell
 
@@ -39,9 +39,10 @@ def _wall(x, u, lo, hi, bc_lo, bc_hi):
 
 
 @njit(cache=True, inline="always")
-def _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, geo, bc, dest, ledger):
+def _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, emin, geo, bc, dest, ledger):
     """Walls and outflow (particles), the new state into f_new, the ledger sums.
-    Returns (is the new state bad, 1 if the particle left by an outflow else 0)."""
+    Returns (is the new state bad: rho <= 0, e below the material's emin, or not finite;
+    1 if the particle left by an outflow else 0)."""
     z1, U1, gone_z = _wall(z1, U1, geo[0], geo[3], bc[0], bc[1])
     r1, V1, gone_r = _wall(r1, V1, geo[1], geo[4], bc[2], bc[3])
     f_new[F_Z, k] = z1
@@ -52,7 +53,7 @@ def _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, geo, bc, dest, ledger):
     f_new[F_E, k] = e1
     f_new[F_Q, k] = q1
     f_new[F_M, k] = M
-    bad = not (rho1 > 0.0 and e1 >= 0.0 and math.isfinite(e1) and math.isfinite(U1)
+    bad = not (rho1 > 0.0 and e1 >= emin and math.isfinite(e1) and math.isfinite(U1)
                and math.isfinite(V1) and math.isfinite(q1))
     ke = 0.5 * M * (U1 * U1 + V1 * V1)
     if gone_z or gone_r:
@@ -104,7 +105,7 @@ def reset_ledger(ledger):
 
 
 @njit(cache=True)
-def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, dt, smooth, B, B2, bc,
+def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo, ints, dt, smooth, B, B2, bc,
                             dest, ledger):
     """New particle state in f_new from f and the node derivatives d.
 
@@ -204,7 +205,7 @@ def grid_to_particle_update(f, f_new, mat, n, pres, sound, d, nodes, geo, ints, 
         # the viscosity sees the compression in the (z, r) plane only: the alpha V/r part of divV is the
         # geometric convergence of an axisymmetric flow, which would heat cold gas long before a shock
         q1 = viscosity(rho, rho1, c, h, dUdz + dVdr, B, B2)
-        bad, gone = _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, geo, bc, dest, ledger)
+        bad, gone = _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, e_min[mat[k]], geo, bc, dest, ledger)
         if bad:
             if nbad == 0:
                 first_bad = k

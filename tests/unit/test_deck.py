@@ -56,7 +56,7 @@ def test_set_changes_the_resolved_grid():
     ("regions[0].rho=-1", "regions[0].rho", "greater than 0"),
     ("regions[0].material=steel", "regions[0].material", "unknown material"),
     ("regions[0].shape=circle", "regions[0]", "'box', 'disc', 'polygon'"),
-    ("materials.gas.eos=vdw", "materials.gas", "'ideal_gas', 'stiffened_gas'"),
+    ("materials.gas.eos=vdw", "materials.gas.eos", "allowed: ideal_gas, stiffened_gas, mie_gruneisen"),
     ("materials.gas.gamma=0.9", "materials.gas.gamma", "greater than 1"),
     ("regions[1].lo=[5.0, 5.0]", "regions[1]", "outside the grid"),
     ("boundary.r_lo=axis", "boundary.r_lo", "axisymmetric"),

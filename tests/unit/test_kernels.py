@@ -85,10 +85,11 @@ def test_splitting_conserves_mass_momentum_energy():
     before = totals()
     n0 = P.n
     parents = {int(i): P.f[:, k].copy() for k, i in enumerate(P.ids[:n0])}
-    k = count_splits(P.f, P.ids, P.n, sim.geo, 2.0, 4)
+    k = count_splits(P.f, P.iv, P.n, sim.geo, 2.0, 4)
     assert k == n0
     P.reserve(P.n + 3 * k)
-    P.n = split_particles(P.f, P.ids, P.mat, P.n, sim.geo, 2.0, 4, sim.bc)
+    lay = P.layout
+    P.n = split_particles(P.f, P.iv, P.n, sim.geo, 2.0, 4, sim.bc, lay.split_rule, lay.parity_z, lay.parity_r)
     assert P.n == 4 * n0
     assert len(np.unique(P.ids[:P.n])) == P.n
     np.testing.assert_allclose(totals(), before, rtol=1e-12)
@@ -163,7 +164,7 @@ def test_compatible_force_is_the_adjoint_of_the_node_divergence(alpha, kinds):
     form does exactly the work that the particles' pdV takes (step/compatible.py), with free and vacuum
     nodes, walls, the axis (alpha = 1: r_lo is the axis) and an outflow boundary (z_lo)."""
     from ipmpi.deck import BC_WALL
-    from ipmpi.step import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, N_ACC, N_MASK, N_NODE, N_PT, N_RHO, N_U, N_V
+    from ipmpi.step import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, N_ACC, N_M, N_MASK, N_NODE, N_PV, N_U, N_V
     from ipmpi.step.compatible import node_divergence
     from ipmpi.step.nodes import classify_nodes, fill_boundary_ghosts, node_force
     rng = np.random.default_rng(3)
@@ -176,17 +177,17 @@ def test_compatible_force_is_the_adjoint_of_the_node_divergence(alpha, kinds):
     nodes = np.zeros((n, n, N_NODE))
     mask = real & (rng.random((n, n)) > 0.15)          # holes: vacuum and free nodes inside
     nodes[..., N_MASK] = mask
-    nodes[..., N_PT] = rng.random((n, n)) * mask
-    nodes[..., N_RHO] = 1.0                             # unit node mass: the slots hold -F
+    nodes[..., N_PV] = rng.random((n, n)) * mask       # the pressure-volume sums P
+    nodes[..., N_M] = 1.0                               # unit node mass: the slots hold -F
     nodes[..., N_U] = rng.standard_normal((n, n)) * real
     nodes[..., N_V] = rng.standard_normal((n, n)) * real
     for axis in (0, 1):                                 # the ghosts (and wall normals), as forward_exchange
         fill_boundary_ghosts(nodes, axis, -1, bc[2 * axis], G)
         fill_boundary_ghosts(nodes, axis, +1, bc[2 * axis + 1], n - 1 - G)
     cls = np.zeros((n, n), dtype=np.int8)
-    classify_nodes(nodes, cls, True)
+    classify_nodes(nodes, cls)
     assert (cls == FREE).sum() > 20 and (cls[real] == VACUUM).sum() > 20
-    P = nodes[..., N_PT] * real
+    P = nodes[..., N_PV] * real
     U = np.stack([nodes[..., N_U], nodes[..., N_V]], -1)
     d = np.zeros((n, n, N_ACC))
     r_node0 = -G * h                                    # r = 0 on the r_lo boundary nodes

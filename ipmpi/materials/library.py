@@ -1,0 +1,246 @@
+"""The material library (METHOD.md sections 5 and 12; CONTRACT.md "Materials, bodies, detonators").
+
+A material is an equation of state, plus a strength model and a burn model,
+each optional, composed in one deck table::
+
+    [materials.copper]
+    eos = "mie_gruneisen"
+    rho0 = 8.93 ...
+    strength = "none"            # default
+    burn = "none"                # default
+    spall = 0.012                # optional: tension beyond which the material fails
+
+Each model is one schema class below: its tag, its keys (type, range,
+default: the only place they are written down) and, for an EOS, its code in
+eos.py and the order ``PARAMS`` in which its parameters reach the jitted law.
+:func:`parse_material` checks a table key by key and names the key of any
+problem; an unknown model is an error listing the known ones, never a
+fallback.  :func:`material_tables` turns the parsed materials into the arrays
+the kernels take.
+
+To add a model: one class here (and its entry in EOS_MODELS, STRENGTH_MODELS or
+BURN_MODELS), one branch in the jitted law (eos.py for an EOS), a test.
+"""
+import difflib
+import math
+from typing import Annotated, ClassVar, Literal, Optional
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from . import eos as E
+
+Pos = Annotated[float, Field(gt=0)]
+NonNeg = Annotated[float, Field(ge=0)]
+
+
+class _Part(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+
+
+# ---------------------------------------------------------------- equations of state
+class IdealGas(_Part):
+    eos: Literal["ideal_gas"]
+    gamma: Annotated[float, Field(gt=1)]
+    CODE: ClassVar[int] = E.EOS_IDEAL_GAS
+    PARAMS: ClassVar[tuple] = ("gamma",)
+    E_MIN: ClassVar[float] = 0.0
+
+
+class StiffenedGas(_Part):
+    eos: Literal["stiffened_gas"]
+    gamma: Annotated[float, Field(gt=1)]
+    p_inf: NonNeg
+    CODE: ClassVar[int] = E.EOS_STIFFENED_GAS
+    PARAMS: ClassVar[tuple] = ("gamma", "p_inf")
+    E_MIN: ClassVar[float] = 0.0
+
+
+class MieGruneisen(_Part):
+    eos: Literal["mie_gruneisen"]
+    rho0: Pos
+    c0: Pos
+    s: NonNeg
+    gamma0: NonNeg
+    CODE: ClassVar[int] = E.EOS_MIE_GRUNEISEN
+    PARAMS: ClassVar[tuple] = ("rho0", "c0", "s", "gamma0", "p_min")   # p_min = -spall (tension cutoff)
+    E_MIN: ClassVar[float] = -math.inf
+
+
+class Tillotson(_Part):
+    eos: Literal["tillotson"]
+    rho0: Pos
+    a: NonNeg
+    b: NonNeg
+    A: NonNeg
+    B: float
+    e0: Pos
+    e_iv: NonNeg
+    e_cv: Pos
+    alpha: NonNeg
+    beta: NonNeg
+    CODE: ClassVar[int] = E.EOS_TILLOTSON
+    PARAMS: ClassVar[tuple] = ("rho0", "a", "b", "A", "B", "e0", "e_iv", "e_cv", "alpha", "beta")
+    E_MIN: ClassVar[float] = 0.0
+
+
+class JWL(_Part):
+    eos: Literal["jwl"]
+    rho0: Pos                 # the unreacted density (v = rho0 / rho)
+    A: float
+    B: float
+    R1: Pos
+    R2: Pos
+    omega: Pos
+    CODE: ClassVar[int] = E.EOS_JWL
+    PARAMS: ClassVar[tuple] = ("rho0", "A", "B", "R1", "R2", "omega")
+    E_MIN: ClassVar[float] = -math.inf
+
+
+EOS_MODELS = {m.model_fields["eos"].annotation.__args__[0]: m
+              for m in (IdealGas, StiffenedGas, MieGruneisen, Tillotson, JWL)}
+
+
+# ---------------------------------------------------------------- strength
+class NoStrength(_Part):
+    strength: Literal["none"] = "none"
+    IMPLEMENTED: ClassVar[bool] = True
+
+
+class ElasticPlastic(_Part):
+    strength: Literal["elastic_plastic"]
+    shear_modulus: Pos
+    yield_: NonNeg = Field(alias="yield")
+    IMPLEMENTED: ClassVar[bool] = False
+    model_config = ConfigDict(extra="forbid", strict=True, populate_by_name=True)
+
+
+class JohnsonCook(_Part):
+    strength: Literal["johnson_cook"]
+    shear_modulus: Pos
+    jc_A: NonNeg
+    jc_B: NonNeg
+    jc_n: NonNeg
+    jc_C: NonNeg
+    jc_m: Pos
+    rate0: Pos
+    T_room: Pos
+    T_melt: Pos
+    specific_heat: Pos
+    IMPLEMENTED: ClassVar[bool] = False
+
+
+STRENGTH_MODELS = {"none": NoStrength, "elastic_plastic": ElasticPlastic, "johnson_cook": JohnsonCook}
+
+
+# ---------------------------------------------------------------- burn
+class NoBurn(_Part):
+    burn: Literal["none"] = "none"
+    IMPLEMENTED: ClassVar[bool] = True
+
+
+class ProgrammedBurn(_Part):
+    burn: Literal["programmed"]
+    detonation_velocity: Pos
+    detonation_energy: NonNeg
+    IMPLEMENTED: ClassVar[bool] = False
+
+
+class IgnitionGrowth(_Part):
+    burn: Literal["ignition_growth"]
+    IMPLEMENTED: ClassVar[bool] = False
+
+
+BURN_MODELS = {"none": NoBurn, "programmed": ProgrammedBurn, "ignition_growth": IgnitionGrowth}
+
+COMMON = ("spall",)           # keys of any material
+
+
+class Material:
+    """A parsed material: its EOS, strength and burn parts, and the common keys."""
+
+    def __init__(self, name, eos, strength, burn, spall):
+        self.name, self.eos, self.strength, self.burn, self.spall = name, eos, strength, burn, spall
+
+    @property
+    def eos_kind(self):
+        return self.eos.eos
+
+    @property
+    def strength_kind(self):
+        return self.strength.strength
+
+    @property
+    def burn_kind(self):
+        return self.burn.burn
+
+    def params(self):
+        """The EOS parameters in the law's order (eos.py)."""
+        out = np.zeros(E.N_EOS_PAR)
+        for k, name in enumerate(self.eos.PARAMS):
+            out[k] = -self.spall if (name == "p_min" and self.spall is not None) else \
+                (-math.inf if name == "p_min" else getattr(self.eos, name))
+        return out
+
+
+def _keys(model):
+    return [f.alias or k for k, f in model.model_fields.items()]
+
+
+def parse_material(name, raw, error):
+    """Check one ``[materials.NAME]`` table; error(key, what) raises the deck error (exit 2)."""
+    where = f"materials.{name}"
+    if not isinstance(raw, dict):
+        error(where, f"must be a table (got {raw!r})")
+
+    def pick(tag_key, models, default):
+        tag = raw.get(tag_key, default)
+        if tag is None:
+            error(f"{where}.{tag_key}", f"required key is missing (allowed: {', '.join(models)})")
+        if tag not in models:
+            near = difflib.get_close_matches(str(tag), list(models), n=1)
+            error(f"{where}.{tag_key}", f"unknown model {tag!r}" + (f"; did you mean '{near[0]}'?" if near else "")
+                  + f" (allowed: {', '.join(models)})")
+        return models[tag]
+
+    eos_cls = pick("eos", EOS_MODELS, None)
+    str_cls = pick("strength", STRENGTH_MODELS, "none")
+    burn_cls = pick("burn", BURN_MODELS, "none")
+    parts = ((eos_cls, _keys(eos_cls)), (str_cls, _keys(str_cls)), (burn_cls, _keys(burn_cls)))
+    allowed = [k for _, ks in parts for k in ks] + list(COMMON)
+    for key in raw:
+        if key not in allowed:
+            near = difflib.get_close_matches(str(key), allowed, n=1)
+            error(f"{where}.{key}", "unknown key" + (f"; did you mean '{near[0]}'?" if near else "")
+                  + f" (allowed for eos = {raw.get('eos')!r}, strength = {raw.get('strength', 'none')!r}, "
+                    f"burn = {raw.get('burn', 'none')!r}: {', '.join(allowed)})")
+    built = []
+    for cls, ks in parts:
+        sub = {k: raw[k] for k in ks if k in raw}
+        try:
+            built.append(cls.model_validate(sub))
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            key = ".".join(str(x) for x in err["loc"])
+            if err["type"] == "missing":
+                error(f"{where}.{key}", f"required key is missing for this model (its keys: {', '.join(ks)})")
+            error(f"{where}.{key}", f"{err['msg'][0].lower() + err['msg'][1:]} (got {err.get('input')!r})")
+    spall = raw.get("spall")
+    if spall is not None and (not isinstance(spall, (int, float)) or isinstance(spall, bool) or spall <= 0):
+        error(f"{where}.spall", f"must be a positive number, the tension at which the material fails (got {spall!r})")
+    eos, strength, burn = built
+    if isinstance(eos, Tillotson) and not eos.e_cv > eos.e_iv:
+        error(f"{where}.e_cv", f"must be greater than e_iv (e_iv = {eos.e_iv}, e_cv = {eos.e_cv})")
+    for part, key, issue in ((strength, "strength", 12), (burn, "burn", 13)):
+        if not part.IMPLEMENTED:
+            error(f"{where}.{key}", f"{getattr(part, key)!r} is in the deck format but not implemented in this "
+                  f"version yet (issue {issue}); allowed now: none")
+    return Material(name, eos, strength, burn, None if spall is None else float(spall))
+
+
+def material_tables(materials):
+    """(eos_kind, eos_par, e_min) arrays, one entry per material in index order."""
+    kind = np.array([m.eos.CODE for m in materials], dtype=np.int64)
+    par = np.array([m.params() for m in materials]).reshape(len(materials), E.N_EOS_PAR)
+    e_min = np.array([m.eos.E_MIN for m in materials])
+    return kind, par, e_min

@@ -1,0 +1,115 @@
+"""Schemes: the IP step as a sequence of stages (METHOD.md sections 3 and 11).
+
+A scheme is what one step does between the particles and the grid, written as
+its stages in order.  ``Simulation`` picks the scheme named by the deck
+(``numerics.force``) from ``SCHEMES`` and never branches on a mode flag; the
+elastic-plastic scheme of the solids issue is one more class here.
+
+Each scheme has two parts:
+- ``grid(sim)``: stage I (particle to grid), the reverse exchange, node values,
+  the forward exchange, node classes and stage II/III's node derivatives or
+  node force.  Returns (largest signal speed, bad particles, largest |divV|).
+- ``update(sim, dt, smooth)``: grid to particle and the particle update into
+  ``P.f_new``, with the |divV| dt limit.  Returns (dt, bad, first bad, left).
+``written`` is how many leading float rows the update writes; ``Particles.commit``
+carries the others over.
+"""
+from .diagnostics.timings import C_HALO_B, S_HALO, S_NODES, S_P2G, S_UPDATE
+from .domain.halo import forward_exchange, reverse_exchange
+from .step import D_U1, D_V1
+from .step.compatible import compatible_update, node_divergence, remap_velocity, velocity_update
+from .step.nodes import classify_nodes, node_force, node_values, pressure_gradient, velocity_divergence
+from .step.p2g import particle_to_grid
+
+CORE_ROWS = 8       # the gas updates write the core rows z, r, u, v, rho, e, q, mass (fields.py)
+
+
+class Scheme:
+    name = ""
+    compatible = False          # the pressure-volume sums and the adjoint force (step/compatible.py)
+    written = CORE_ROWS
+
+    def _deposit(self, sim):
+        """Stage I, the reverse and forward exchanges, node values and classes (seed 3.1; METHOD.md 11)."""
+        s, dom, P, T = sim.setup, sim.dom, sim.P, sim.timings
+        T.start()
+        smax, nbad = particle_to_grid(P.f, P.mat, P.n, s.eos_kind, s.eos_par, s.e_min, sim.geo, sim.ints, sim.bc,
+                                      sim.acc, sim.mask, P.p, P.c, self.compatible)
+        T.lap(S_P2G)
+        T.bytes(C_HALO_B, reverse_exchange(dom, sim.acc, sim.mask))
+        T.lap(S_HALO)
+        node_values(sim.acc, sim.mask, sim.nodes, self.compatible)
+        T.lap(S_NODES)
+        T.bytes(C_HALO_B, forward_exchange(dom, sim.nodes, sim.bc))
+        T.lap(S_HALO)
+        classify_nodes(sim.nodes, sim.cls)
+        return smax, nbad
+
+
+class SeedGas(Scheme):
+    """The seed's gas step (3.1)-(3.6) with README Method notes 1-8: node pressure sum w pt / sum w,
+    -grad pt / rho at the particles, divV of the node velocity after the step."""
+    name = "seed"
+
+    def grid(self, sim):
+        s = sim.setup
+        smax, nbad = self._deposit(sim)
+        max_div = pressure_gradient(sim.nodes, sim.cls, sim.inv_h, sim.acc, sim.r_node0, s.h, s.alpha, True)
+        sim.timings.lap(S_NODES)
+        return smax, nbad, max_div
+
+    def update(self, sim, dt, smooth):
+        s, P = sim.setup, sim.P
+        for _ in range(8):
+            div1 = velocity_divergence(sim.nodes, sim.cls, sim.inv_h, sim.acc, dt, sim.r_node0, s.h, s.alpha)
+            shorter = sim.divv_limited(div1, dt)
+            if shorter is None:
+                break
+            dt = shorter
+        return (dt,) + grid_to_particle(sim, dt, smooth)
+
+
+def grid_to_particle(sim, dt, smooth):
+    from .step.update import grid_to_particle_update
+    s, P = sim.setup, sim.P
+    return grid_to_particle_update(P.f, P.f_new, P.mat, s.e_min, P.n, P.p, P.c, sim.acc, sim.nodes, sim.geo, sim.ints,
+                                   dt, smooth, sim.B, sim.B2, sim.bc, sim.dest, sim.local)
+
+
+class CompatibleGas(Scheme):
+    """The energy-compatible gas step (step/compatible.py; README Method note 9): node force F = D^T P
+    from P = sum w V pt, velocities first, their momentum remapped to the nodes (a second reverse and
+    forward exchange), density and energy from the divergence of that node velocity."""
+    name = "compatible"
+    compatible = True
+
+    def grid(self, sim):
+        s = sim.setup
+        smax, nbad = self._deposit(sim)
+        max_div = pressure_gradient(sim.nodes, sim.cls, sim.inv_h, sim.acc, sim.r_node0, s.h, s.alpha, False)
+        node_force(sim.nodes, sim.cls, sim.acc, sim.inv_h, sim.r_node0, s.h, s.alpha, sim.bnd, sim.bc)
+        sim.timings.lap(S_NODES)
+        return smax, nbad, max_div
+
+    def update(self, sim, dt, smooth):
+        s, dom, P, T = sim.setup, sim.dom, sim.P, sim.timings
+        for attempt in range(8):
+            if attempt:
+                self.grid(sim)    # the nodes again (rare: a few steps of a blast's start)
+            velocity_update(P.f, P.f_new, P.n, sim.acc, sim.nodes, sim.geo, sim.ints, dt, smooth, sim.theta, sim.bc)
+            T.lap(S_UPDATE)
+            T.bytes(C_HALO_B, reverse_exchange(dom, sim.acc[..., D_V1:D_U1 + 1], sim.no_mask))
+            T.lap(S_HALO)
+            remap_velocity(sim.acc, sim.nodes)
+            T.bytes(C_HALO_B, forward_exchange(dom, sim.nodes, sim.bc))
+            T.lap(S_HALO)
+            div1 = node_divergence(sim.nodes, sim.cls, sim.inv_h, sim.acc, sim.r_node0, s.h, s.alpha)
+            shorter = sim.divv_limited(div1, dt)
+            if shorter is None:
+                break
+            dt = shorter
+        return (dt,) + compatible_update(P.f, P.f_new, P.mat, s.e_min, P.n, P.p, P.c, sim.acc, sim.geo, sim.ints, dt,
+                                         sim.B, sim.B2, sim.bc, sim.dest, sim.local)
+
+
+SCHEMES = {cls.name: cls for cls in (SeedGas, CompatibleGas)}
