@@ -133,6 +133,15 @@ class RefRiemann(_Table):
     gamma: Annotated[float, Field(gt=1)]
 
 
+class RefTwoMaterialRiemann(_Table):
+    kind: Literal["two_material_riemann"]    # two stiffened gases (exact/stiffened.py)
+    x0: float
+    left: Triple                               # rho, u, p
+    right: Triple
+    gamma: Pair                                # left, right
+    p_inf: Pair = [0.0, 0.0]
+
+
 class RefVacuum(_Table):
     kind: Literal["vacuum"]
     x0: float
@@ -161,7 +170,17 @@ class RefNoh(_Table):
     center: Pair = [0.0, 0.0]
 
 
-Reference = Annotated[Union[RefRiemann, RefVacuum, RefSedov, RefNoh], Field(discriminator="kind")]
+class RefPlateImpact(_Table):
+    kind: Literal["plate_impact"]              # a flyer on a target of the same Mie-Gruneisen material (Hugoniot)
+    x0: float                                  # the impact plane at t = 0
+    velocity: PosFloat                         # the flyer's speed
+    rho0: PosFloat
+    c0: PosFloat
+    s: NonNeg
+
+
+Reference = Annotated[Union[RefRiemann, RefTwoMaterialRiemann, RefVacuum, RefSedov, RefNoh, RefPlateImpact],
+                      Field(discriminator="kind")]
 
 
 class Deck(_Table):
@@ -189,7 +208,8 @@ def _key(loc):
     return out
 
 
-_TAG_MODELS = {"box": Box, "disc": Disc, "polygon": Polygon, "riemann": RefRiemann, "vacuum": RefVacuum,
+_TAG_MODELS = {"box": Box, "disc": Disc, "polygon": Polygon, "riemann": RefRiemann, "two_material_riemann": RefTwoMaterialRiemann,
+               "plate_impact": RefPlateImpact, "vacuum": RefVacuum,
                "sedov": RefSedov, "noh": RefNoh}
 _SECTIONS = {"run": Run, "grid": Grid, "boundary": Boundary, "numerics": Numerics}
 

@@ -45,13 +45,39 @@ def exact_profile(ref, x, t):
         return sedov_profile(x, ref["E"], ref["rho0"], t, ref["j"], ref["gamma"])
     if kind == "noh":
         return noh_profile(x, t, ref["j"], ref["gamma"], rho0=ref.get("rho0", 1.0), u0=ref.get("u0", 1.0))
+    if kind == "two_material_riemann":
+        from ..exact.stiffened import TwoMaterialRiemann
+        sol = TwoMaterialRiemann(tuple(ref["left"]) + (ref["gamma"][0], ref["p_inf"][0]),
+                                 tuple(ref["right"]) + (ref["gamma"][1], ref["p_inf"][1]))
+        return sol.sample(x, t, ref["x0"])[:3]
+    if kind == "plate_impact":
+        return plate_impact_profile(ref, x, t)
     raise ValueError(f"unknown reference kind {kind}")
+
+
+def plate_impact_hugoniot(ref):
+    """The shocked state of a symmetric impact on the linear Us-up Hugoniot: (up, Us, p, rho)."""
+    up = 0.5 * ref["velocity"]
+    Us = ref["c0"] + ref["s"] * up
+    return up, Us, ref["rho0"] * Us * up, ref["rho0"] * Us / (Us - up)
+
+
+def plate_impact_profile(ref, x, t):
+    """(rho, u, p): the flyer (x < x0) at its speed, the shocked slab between the two shocks, the target
+    at rest (valid until the flyer's shock reaches its back)."""
+    up, Us, p, rho = plate_impact_hugoniot(ref)
+    v, x0 = ref["velocity"], ref["x0"]
+    x = np.asarray(x, dtype=float)
+    inside = (x > x0 + (v - Us) * t) & (x < x0 + Us * t)
+    flyer = x <= x0 + (v - Us) * t
+    return (np.where(inside, rho, ref["rho0"]), np.where(inside, up, np.where(flyer, v, 0.0)),
+            np.where(inside, p, 0.0))
 
 
 def coordinate(ref, parts, geometry):
     """The exact solution's coordinate for every particle, and the particle velocity along it."""
     z, r, u, v = parts["z"], parts["r"], parts["u"], parts["v"]
-    if ref["kind"] in ("riemann", "vacuum") or (ref["kind"] == "noh" and ref["j"] == 1):
+    if ref["kind"] in ("riemann", "vacuum", "two_material_riemann", "plate_impact") or (ref["kind"] == "noh" and ref["j"] == 1):
         x0 = ref["center"][0] if ref["kind"] == "noh" else 0.0
         return z - x0, u
     c = ref.get("center", [0.0, 0.0])
@@ -187,3 +213,84 @@ def conservation(path):
             "momentum_z_max": float(np.max(np.abs(led["momentum_z"]))),
             "momentum_r_max": float(np.max(np.abs(led["momentum_r"]))),
             "steps": int(led["step"][-1])}
+
+
+def interface_measures(path, index=-1, band=3):
+    """Two-material tube: the interface (midway between the last particle of the left material and the
+    first of the right one, by z) against the exact contact x0 + u* t, and the largest relative pressure
+    deviation |p - p*| / p* of the particles within band cells of it (exact: p = p* on both sides)."""
+    from ..exact.stiffened import TwoMaterialRiemann
+    root, attrs, parts = read_snapshot(path, index)
+    ref = reference_of(root)
+    t, h = float(attrs["time"]), float(root["h"])
+    sol = TwoMaterialRiemann(tuple(ref["left"]) + (ref["gamma"][0], ref["p_inf"][0]),
+                             tuple(ref["right"]) + (ref["gamma"][1], ref["p_inf"][1]))
+    z, m = parts["z"], parts["material"]
+    x_num = 0.5 * (z[m == 0].max() + z[m == 1].min())
+    x_ex = ref["x0"] + sol.u_star * t
+    near = np.abs(z - x_num) < band * h
+    return {"interface": x_num, "interface_exact": x_ex, "interface_error_cells": (x_num - x_ex) / h,
+            "p_star": sol.p_star, "u_star": sol.u_star,
+            "p_oscillation": float(np.max(np.abs(parts["p"][near] - sol.p_star)) / sol.p_star)}
+
+
+def relative_l1(path, index=-1):
+    """L1 of rho and p over the particles (volume-weighted), each relative to the L1 norm of the exact
+    profile: sum w |x - x_exact| / sum w |x_exact|."""
+    root, attrs, parts = read_snapshot(path, index)
+    ref = reference_of(root)
+    x, un = coordinate(ref, parts, root["geometry"])
+    rho_e, u_e, p_e = exact_profile(ref, x, float(attrs["time"]))
+    w = parts["mass"] / parts["rho"]
+    return {"rho": float(np.sum(w * np.abs(parts["rho"] - rho_e)) / np.sum(w * np.abs(rho_e))),
+            "p": float(np.sum(w * np.abs(parts["p"] - p_e)) / np.sum(w * np.abs(p_e)))}
+
+
+def front_position(z, p, level):
+    """The largest z at which a particle pressure profile (sorted by z) still exceeds level, interpolated
+    to the crossing with the next particle."""
+    o = np.argsort(z)
+    z, p = z[o], p[o]
+    above = np.nonzero(p >= level)[0]
+    k = above[-1]
+    if k + 1 >= z.size:
+        return float(z[k])
+    return float(z[k] + (z[k + 1] - z[k]) * (p[k] - level) / (p[k] - p[k + 1]))
+
+
+def plate_impact_measures(path):
+    """Copper impact: the target's shock front (where p crosses p_H / 2) in every snapshot after t = 0,
+    its speed by a least-squares line, and the mean state of the shocked target between 30% and 80% of
+    the way from the interface to the front in the last snapshot; each against the Hugoniot."""
+    with h5py.File(path, "r") as f:
+        root = {k: f.attrs[k] for k in f.attrs}
+        names = [n for n in sorted(f["snapshots"]) if f["snapshots"][n].attrs.get("complete", False)]
+    ref = reference_of(root)
+    up, Us, pH, rhoH = plate_impact_hugoniot(ref)
+    h = float(root["h"])
+    times, fronts = [], []
+    for k in range(1, len(names)):
+        _, attrs, parts = read_snapshot(path, k)
+        t = float(attrs["time"])
+        times.append(t)
+        fronts.append(front_position(parts["z"], parts["p"], 0.5 * pH))
+    times, fronts = np.array(times), np.array(fronts)
+    Us_num = float(np.polyfit(times, fronts, 1)[0]) if len(times) > 1 else np.nan
+    t = times[-1]
+    lo, hi = ref["x0"] + up * t, fronts[-1]
+    z = parts["z"]
+    sel = (z > lo + 0.3 * (hi - lo)) & (z < lo + 0.8 * (hi - lo))
+    return {"Us": Us_num, "Us_exact": Us, "up": float(parts["u"][sel].mean()), "up_exact": up,
+            "p": float(parts["p"][sel].mean()), "p_exact": pH, "rho": float(parts["rho"][sel].mean()),
+            "rho_exact": rhoH, "front": float(fronts[-1]), "front_exact": ref["x0"] + Us * t,
+            "front_error_cells": float((fronts[-1] - ref["x0"] - Us * t) / h), "time": float(t)}
+
+
+def equilibrium_deviation(path, index=-1, p0=1.0e5, wave=474.0, margin=0.1, z_hi=1.0):
+    """material_jump: the largest |p / p0 - 1| over the particles that no boundary wave has reached,
+    wave t + margin < z < z_hi - 0.05 (wave: the speed of the z_lo wall's rarefaction)."""
+    _, attrs, parts = read_snapshot(path, index)
+    t = float(attrs["time"])
+    z = parts["z"]
+    sel = (z > wave * t + margin) & (z < z_hi - 0.05)
+    return float(np.max(np.abs(parts["p"][sel] / p0 - 1.0)))

@@ -101,3 +101,22 @@ class Timings:
             return ""
         parts = [f"{name} {100 * mean[k] / allt:.0f}%" for k, name in enumerate(STAGES) if mean[k] > 0.005 * allt]
         return "time per stage (mean rank): " + ", ".join(parts)
+
+
+def run_rate(path):
+    """From an output file's /timings and /ledger: (particle-steps per second per rank over the steps,
+    the steps' seconds, the steps): the slowest rank's stage seconds per step, without 'io' (snapshots),
+    summed; the particles of every step from the ledger.  What the scripts quote, instead of parsing
+    the end-of-run message."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        t = f["timings"]
+        stages = [s.decode() if isinstance(s, bytes) else str(s) for s in t.attrs["stages"]]
+        keep = [k for k, s in enumerate(stages) if s != "io"]
+        steps = t["step"][:]
+        sec = float(t["seconds_max"][:][:, keep].sum())
+        led_steps, parts = f["ledger"]["step"][:], f["ledger"]["particles"][:]
+        ranks = int(f.attrs["ranks"])
+    on = np.isin(led_steps, steps)
+    psteps = float(parts[on].sum())
+    return psteps / max(sec, 1e-300) / ranks, sec, int(steps.size)
