@@ -8,7 +8,6 @@ Writes scaling/results/sod_convergence.csv and .md (the README quotes the .md).
 import argparse
 import csv
 import math
-import re
 import subprocess
 import sys
 import tempfile
@@ -18,6 +17,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from ipmpi.diagnostics.compare import conservation, l1_errors  # noqa: E402
+from ipmpi.diagnostics.timings import run_rate  # noqa: E402
 
 from ipmpi.launch import command, mpi_env  # noqa: E402
 
@@ -36,7 +36,7 @@ def run_sod(cells, ranks, out):
     wall = time.time() - t0
     if proc.returncode:
         sys.exit(proc.stderr)
-    rate = float(re.search(r"\(([0-9.e+]+) particle-steps/s per rank in the steps", proc.stderr).group(1))
+    rate = run_rate(out)[0]                     # from the file's /timings, not the end-of-run message
     err = l1_errors(out)
     cons = conservation(out)
     return {"cells": cells, "particles": None, "steps": cons["steps"], "wall_s": wall,

@@ -43,7 +43,7 @@ def test_copper_impact_on_the_hugoniot(runs):
 
 
 def test_moving_air_water_jump_stays_in_pressure_equilibrium(runs):
-    assert compare.equilibrium_deviation(runs["material_jump", 2]) < 1e-6   # measured 0 (round-off)
+    assert compare.equilibrium_deviation(runs["material_jump", 2]) < 1e-6   # measured 3.9e-9 (2 ranks), 0 finer
 
 
 @pytest.mark.parametrize("scene, a, b", [("water_air", 2, 3), ("copper_impact", 1, 2)])
@@ -71,3 +71,17 @@ def test_grid_pressure_is_a_pressure_with_the_compatible_force(tmp_path, warm_ca
     assert (cls[40:100, 40:100] == 1).all()
     np.testing.assert_allclose(far, ambient, rtol=1e-12)
     assert p_grid.max() <= p_part.max() * (1 + 1e-12)
+
+
+def test_materials_convergence_quick_mode(warm_cache):
+    """scaling/materials_convergence.py --quick: one row per scene at its own h, with the rate from /timings."""
+    import subprocess
+    import sys
+    from conftest import ROOT
+    from ipmpi.launch import mpi_env
+    proc = subprocess.run([sys.executable, str(ROOT / "scaling" / "materials_convergence.py"), "--quick", "--ranks", "1"],
+                          env=mpi_env(), capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rows = [l for l in proc.stdout.splitlines() if l.startswith("scene=")]
+    assert [r.split(",")[0] for r in rows] == ["scene=water_air", "scene=copper_impact", "scene=material_jump"]
+    assert all("rate_per_rank=" in r for r in rows)
