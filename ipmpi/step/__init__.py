@@ -13,11 +13,15 @@ VACUUM, INTERIOR, CONTACT, FREE = 0, 1, 2, 3
 # node value slots, each meaning one thing in every scheme (snapshots write N_PT, N_U, N_V as grid/p, u, v):
 #   N_PT  pressure sum w pt / sum w (seed 3.1)        N_U, N_V  velocity, momentum / mass (METHOD.md 3)
 #   N_K   mass-averaged specific kinetic energy       N_RHO     density sum w M / sum w V
-#   N_PV  pressure-volume sum w V pt (the compatible force's P, nodes.node_force)
-#   N_M   node mass sum w M                           N_MASK    the set of materials (a bit each), last
-N_PT, N_U, N_V, N_K, N_RHO, N_PV, N_M, N_MASK = range(8)
-N_NODE = 8
+#   N_MASK the set of materials (a bit each)
+# and, in the compatible scheme's node arrays only (N_NODE_COMPATIBLE slots; the seed's pay nothing for them):
+#   N_PV  pressure-volume sum w V pt (the compatible force's P, nodes.node_force)    N_M  node mass sum w M
+N_PT, N_U, N_V, N_K, N_RHO, N_MASK, N_PV, N_M = range(8)
+N_NODE = 6
+N_NODE_COMPATIBLE = 8
 # accumulator slots (particle -> grid sums), reused for the node derivatives
+# (A_WPV, the pressure-volume sum, is in the compatible scheme's arrays only: N_ACC_COMPATIBLE slots)
 A_W, A_WPT, A_WM, A_WMU, A_WMV, A_WMK, A_WVOL, A_WPV = range(8)
 D_DPTDZ, D_DPTDR, D_DUDZ, D_DVDR, D_V1, D_U1, D_HOOP = range(7)
-N_ACC = 8
+N_ACC = 7
+N_ACC_COMPATIBLE = 8

@@ -18,8 +18,9 @@ def node_values(acc, mask, nodes, compat):
         for j in range(nr):
             w, wm = acc[i, j, A_W], acc[i, j, A_WM]
             nodes[i, j, N_PT] = acc[i, j, A_WPT] / w if w > 0.0 else 0.0
-            nodes[i, j, N_PV] = acc[i, j, A_WPV] if compat else 0.0
-            nodes[i, j, N_M] = wm
+            if compat:
+                nodes[i, j, N_PV] = acc[i, j, A_WPV]
+                nodes[i, j, N_M] = wm
             if wm > 0.0:
                 nodes[i, j, N_U] = acc[i, j, A_WMU] / wm
                 nodes[i, j, N_V] = acc[i, j, A_WMV] / wm
@@ -49,7 +50,9 @@ def fill_boundary_ghosts(nodes, axis, side, kind, b):
         for g in range(1, G + 1):
             i1, i0, im = b + side * g, b + side * (g - 1), b + side * (g - 2)
             for t in range(n_t):
-                for s in range(N_MASK):
+                for s in range(nf):
+                    if s == N_MASK:
+                        continue
                     if axis == 0:
                         nodes[i1, t, s] = 2.0 * nodes[i0, t, s] - nodes[im, t, s]
                     else:

@@ -12,7 +12,7 @@ from . import A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WPV, A_WVOL
 
 
 @njit(cache=True, inline="always")
-def _deposit(acc, mask, li, lj, wz0, wz1, wr0, wr1, pt, ptv, M, U, V, K, Vol, bit):
+def _deposit(acc, mask, li, lj, wz0, wz1, wr0, wr1, pt, M, U, V, K, Vol, bit):
     """Bilinear sums of one (sub-)point on the 4 nodes of its cell."""
     for a in range(2):
         wz = wz1 if a == 1 else wz0
@@ -28,8 +28,16 @@ def _deposit(acc, mask, li, lj, wz0, wz1, wr0, wr1, pt, ptv, M, U, V, K, Vol, bi
             acc[ii, jj, A_WMV] += wM * V
             acc[ii, jj, A_WMK] += wM * K
             acc[ii, jj, A_WVOL] += w * Vol
-            acc[ii, jj, A_WPV] += w * ptv
             mask[ii, jj] |= bit
+
+
+@njit(cache=True, inline="always")
+def _deposit_pv(acc, li, lj, wz0, wz1, wr0, wr1, ptv):
+    """The compatible force's pressure-volume sum of one (sub-)point (only that scheme pays for it)."""
+    for a in range(2):
+        wz = wz1 if a == 1 else wz0
+        for b in range(2):
+            acc[li + a, lj + b, A_WPV] += wz * (wr1 if b == 1 else wr0) * ptv
 
 
 @njit(cache=True)
@@ -82,5 +90,7 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, e_min, geo, ints, bc, acc, ma
         ws = 1.0 / ns
         for sp in range(ns):
             li, lj, fz, fr, sgz, sgr, _ = sub_cell(z, r, sp, nv, side, geo, ints, refl)
-            _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, ptv, M, sgz * U, sgr * V, K, Vol, bit)
+            _deposit(acc, mask, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, pt, M, sgz * U, sgr * V, K, Vol, bit)
+            if compat:
+                _deposit_pv(acc, li, lj, ws * (1.0 - fz), ws * fz, 1.0 - fr, fr, ptv)
     return smax, nbad

@@ -164,7 +164,7 @@ def test_compatible_force_is_the_adjoint_of_the_node_divergence(alpha, kinds):
     form does exactly the work that the particles' pdV takes (step/compatible.py), with free and vacuum
     nodes, walls, the axis (alpha = 1: r_lo is the axis) and an outflow boundary (z_lo)."""
     from ipmpi.deck import BC_WALL
-    from ipmpi.step import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, N_ACC, N_M, N_MASK, N_NODE, N_PV, N_U, N_V
+    from ipmpi.step import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, N_ACC_COMPATIBLE as N_ACC, N_M, N_MASK, N_NODE_COMPATIBLE as N_NODE, N_PV, N_U, N_V
     from ipmpi.step.compatible import node_divergence
     from ipmpi.step.nodes import classify_nodes, fill_boundary_ghosts, node_force
     rng = np.random.default_rng(3)
