@@ -1,19 +1,21 @@
 __version__ = "0.1.0"
 
 # numba freezes module-level constants (the field rows of fields.py, the node and accumulator slots and G of
-# step/__init__.py, the EOS codes) into its cached kernels, and invalidates a cache entry only when the
-# kernel's own file changes.  The default cache directory is therefore keyed by a hash of the files that hold
-# those constants: change one, and every kernel compiles afresh instead of running with stale numbers.
-# A NUMBA_CACHE_DIR set by the user is respected (then clear it after changing those files).
+# step/__init__.py, the EOS codes) and inlined helpers from other modules into its cached kernels, and
+# invalidates a cache entry only when the kernel's own file changes.  The default cache directory is
+# therefore keyed by a hash of every source file of the package: change any, and the kernels compile afresh
+# instead of running with stale numbers.  A NUMBA_CACHE_DIR set by the user is respected (then clear it
+# after changing the sources).
 import hashlib as _hashlib
 import os as _os
 from pathlib import Path as _Path
 
 if "NUMBA_CACHE_DIR" not in _os.environ:
     _here = _Path(__file__).parent
-    _key = _hashlib.sha1(b"".join((_here / f).read_bytes() for f in
-                                  ("fields.py", "step/__init__.py", "materials/eos.py", "deck.py"))).hexdigest()[:12]
-    _os.environ["NUMBA_CACHE_DIR"] = str(_here / "__pycache__" / f"numba-{_key}")
+    _hash = _hashlib.sha1()
+    for _f in sorted(_here.rglob("*.py")):
+        _hash.update(_f.relative_to(_here).as_posix().encode() + b"\0" + _f.read_bytes())
+    _os.environ["NUMBA_CACHE_DIR"] = str(_here / "__pycache__" / f"numba-{_hash.hexdigest()[:12]}")
     import sys as _sys
     if "numba" in _sys.modules:            # numba read its settings already
         from numba.core import config as _config

@@ -152,11 +152,13 @@ def describe_setup(setup, dims, size):
                                    "only on --walltime, SIGTERM or SIGUSR1") +
                  "; load balance " + (f"when max/mean particles > {g.balance_factor:g} (checked every "
                                       f"{g.balance_every} steps)" if g.balance_every > 0 and size > 1 else "off"))
-    from .step import G, N_ACC, N_NODE
+    from .schemes import SCHEMES
+    from .step import G
+    scheme = SCHEMES[num.force]
     nodes = (setup.nz // dims[0] + 1 + 2 * G) * (setup.nr // dims[1] + 1 + 2 * G)
     # bytes: the particle arrays of the layout (fields.py; grown by 5% and 64 slots), the node arrays
     # (accumulators, node values, materials mask, classes, the second mask)
-    per_rank = (total / size * 1.05 + 64) * setup.layout.bytes_per_particle() + nodes * (8 * (N_ACC + N_NODE) + 9)
+    per_rank = (total / size * 1.05 + 64) * setup.layout.bytes_per_particle() + nodes * (8 * (scheme.acc_slots + scheme.node_slots) + 9)
     lines.append("fields      " + ", ".join(setup.layout.names))
     lines.append(f"ranks       {dims[0]} x {dims[1]} = {size}; memory about {per_rank / 2**20:.1f} MiB per rank")
     return "\n".join(lines)

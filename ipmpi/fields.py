@@ -31,7 +31,6 @@ SHARE = 1       # the parent's value times the child's share of the mass (extens
 HALVE = 2       # half the parent's value (times the mirror sign): lengths, when a particle splits across them
 POSITION = 3    # set by the splitter (z, r)
 NEW_ID = 4      # a new global id (the splitter's rule)
-SPLIT_RULES = {"copy": COPY, "share": SHARE, "halve": HALVE, "position": POSITION, "new_id": NEW_ID}
 
 FLOAT, INT = "float", "int"
 
@@ -109,11 +108,10 @@ def register(field):
 class Layout:
     """The fields that one run carries, and their rows."""
 
-    def __init__(self, setup=None, names=()):
-        """The core fields, those of the registry that the set-up needs, and those named."""
+    def __init__(self, setup=None):
+        """The core fields and those of the registry that the set-up needs (the core alone without one)."""
         core = CORE_FLOAT + CORE_INT
-        chosen = [f for f in REGISTRY if f.name in core or f.name in names
-                  or (setup is not None and f.needed(setup))]
+        chosen = [f for f in REGISTRY if f.name in core or (setup is not None and f.needed(setup))]
         self.floats = [f for f in chosen if f.kind == FLOAT]
         self.ints = [f for f in chosen if f.kind == INT]
         assert tuple(f.name for f in self.floats[:8]) == CORE_FLOAT, "the core float fields must come first"
@@ -127,8 +125,6 @@ class Layout:
         self.split_rule = np.array([f.split for f in self.floats], dtype=np.int64)
         self.parity_z = np.array([float(f.parity[0]) for f in self.floats])
         self.parity_r = np.array([float(f.parity[1]) for f in self.floats])
-        # the rows past the core, which the gas updates do not write (Particles.commit carries them)
-        self.extra_float_rows = np.arange(8, self.nf, dtype=np.int64)
 
     @property
     def names(self):
@@ -138,15 +134,11 @@ class Layout:
         return [f for f in self.fields if f.snapshot]
 
     def get(self, P, name, n=None):
-        """The first n values of a field of particles P (a view)."""
+        """The first n values of a field of particles P (a view, also for writing)."""
         n = P.n if n is None else n
-        f = self.by_name[name]
-        return (P.f if f.kind == FLOAT else P.iv)[self.row[name], :n]
+        return (P.f if self.by_name[name].kind == FLOAT else P.iv)[self.row[name], :n]
 
     def bytes_per_particle(self):
         """Bytes a particle costs: two float buffers, the int rows, pressure and sound speed,
         the migration mark."""
         return 8 * (2 * self.nf + self.ni + 2) + 1
-
-    def default_row(self, field, n):
-        return np.full(n, field.default, dtype=np.float64 if field.kind == FLOAT else np.int64)

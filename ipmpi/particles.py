@@ -9,7 +9,7 @@ import numpy as np
 
 from .deck import Radial
 
-from .fields import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z, I_ID, I_MAT, Layout  # noqa: F401
+from .fields import CORE_FLOAT, F_E, F_M, F_R, F_RHO, F_U, F_V, F_Z, I_ID, I_MAT
 
 
 class Particles:
@@ -60,7 +60,7 @@ class Particles:
             new[:self.n] = old[:self.n]
             setattr(self, name, new)
 
-    def commit(self, written=8):
+    def commit(self, written=len(CORE_FLOAT)):
         """The new state in f_new becomes the current one.  The update wrote rows 0 .. written-1 of
         f_new; every other row is carried over from the current state first, so a row that the
         update does not touch never comes back as another particle's stale value."""
@@ -119,8 +119,7 @@ def paint(setup, cells):
         P.f[F_M, :n] = mass[order]
         P.ids[:n], P.mat[:n] = ids[order], mat[order]
         P.n = n
-        lay = setup.layout
-        for fld in lay.fields:
+        for fld in setup.layout.fields:
             if fld.init is not None:
-                (P.f if fld.kind == "float" else P.iv)[lay.row[fld.name], :n] = fld.init(P, n, setup)
+                setup.layout.get(P, fld.name, n)[:] = fld.init(P, n, setup)
     return P

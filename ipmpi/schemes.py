@@ -11,23 +11,26 @@ Each scheme has two parts:
   node force.  Returns (largest signal speed, bad particles, largest |divV|).
 - ``update(sim, dt, smooth)``: grid to particle and the particle update into
   ``P.f_new``, with the |divV| dt limit.  Returns (dt, bad, first bad, left).
-``written`` is how many leading float rows the update writes; ``Particles.commit``
-carries the others over.
+and declares what it needs of the arrays: ``acc_slots`` and ``node_slots`` (step/__init__.py), and
+``written``, how many leading float rows its update writes (``Particles.commit`` carries the others).
 """
 from .diagnostics.timings import C_HALO_B, S_HALO, S_NODES, S_P2G, S_UPDATE
 from .domain.halo import forward_exchange, reverse_exchange
-from .step import D_U1, D_V1
+from .fields import CORE_FLOAT
+from .step import D_U1, D_V1, N_ACC, N_ACC_COMPATIBLE, N_NODE, N_NODE_COMPATIBLE
 from .step.compatible import compatible_update, node_divergence, remap_velocity, velocity_update
 from .step.nodes import classify_nodes, node_force, node_values, pressure_gradient, velocity_divergence
 from .step.p2g import particle_to_grid
+from .step.update import grid_to_particle_update
 
-CORE_ROWS = 8       # the gas updates write the core rows z, r, u, v, rho, e, q, mass (fields.py)
+MAX_TRIES = 8       # shorter steps tried for the |divV| dt limit before the step is taken anyway
 
 
 class Scheme:
     name = ""
     compatible = False          # the pressure-volume sums and the adjoint force (step/compatible.py)
-    written = CORE_ROWS
+    acc_slots, node_slots = N_ACC, N_NODE
+    written = len(CORE_FLOAT)   # the gas updates write the core rows z, r, u, v, rho, e, q, mass
 
     def _deposit(self, sim):
         """Stage I, the reverse and forward exchanges, node values and classes (seed 3.1; METHOD.md 11)."""
@@ -45,6 +48,17 @@ class Scheme:
         classify_nodes(sim.nodes, sim.cls)
         return smax, nbad
 
+    @staticmethod
+    def _limited(sim, dt, divergence):
+        """The |divV| dt limit (METHOD.md 3): divergence(attempt, dt) gives this rank's largest |divV| of the
+        velocity after a step dt; the step is shortened until every rank is within the limit."""
+        for attempt in range(MAX_TRIES):
+            shorter = sim.divv_limited(divergence(attempt, dt), dt)
+            if shorter is None:
+                break
+            dt = shorter
+        return dt
+
 
 class SeedGas(Scheme):
     """The seed's gas step (3.1)-(3.6) with README Method notes 1-8: node pressure sum w pt / sum w,
@@ -60,20 +74,11 @@ class SeedGas(Scheme):
 
     def update(self, sim, dt, smooth):
         s, P = sim.setup, sim.P
-        for _ in range(8):
-            div1 = velocity_divergence(sim.nodes, sim.cls, sim.inv_h, sim.acc, dt, sim.r_node0, s.h, s.alpha)
-            shorter = sim.divv_limited(div1, dt)
-            if shorter is None:
-                break
-            dt = shorter
-        return (dt,) + grid_to_particle(sim, dt, smooth)
-
-
-def grid_to_particle(sim, dt, smooth):
-    from .step.update import grid_to_particle_update
-    s, P = sim.setup, sim.P
-    return grid_to_particle_update(P.f, P.f_new, P.mat, s.e_min, P.n, P.p, P.c, sim.acc, sim.nodes, sim.geo, sim.ints,
-                                   dt, smooth, sim.B, sim.B2, sim.bc, sim.dest, sim.local)
+        dt = self._limited(sim, dt, lambda attempt, dt: velocity_divergence(
+            sim.nodes, sim.cls, sim.inv_h, sim.acc, dt, sim.r_node0, s.h, s.alpha))
+        return (dt,) + grid_to_particle_update(P.f, P.f_new, P.mat, s.e_min, P.n, P.p, P.c, sim.acc, sim.nodes,
+                                               sim.geo, sim.ints, dt, smooth, sim.B, sim.B2, sim.bc, sim.dest,
+                                               sim.local)
 
 
 class CompatibleGas(Scheme):
@@ -82,6 +87,7 @@ class CompatibleGas(Scheme):
     forward exchange), density and energy from the divergence of that node velocity."""
     name = "compatible"
     compatible = True
+    acc_slots, node_slots = N_ACC_COMPATIBLE, N_NODE_COMPATIBLE
 
     def grid(self, sim):
         s = sim.setup
@@ -91,23 +97,24 @@ class CompatibleGas(Scheme):
         sim.timings.lap(S_NODES)
         return smax, nbad, max_div
 
-    def update(self, sim, dt, smooth):
+    def _velocities(self, sim, attempt, dt, smooth):
+        """Velocities, their momentum on the nodes (exchanged as the first deposit), the divergence of that
+        node velocity; a retry redoes the grid stage first (rare: a few steps of a blast's start)."""
         s, dom, P, T = sim.setup, sim.dom, sim.P, sim.timings
-        for attempt in range(8):
-            if attempt:
-                self.grid(sim)    # the nodes again (rare: a few steps of a blast's start)
-            velocity_update(P.f, P.f_new, P.n, sim.acc, sim.nodes, sim.geo, sim.ints, dt, smooth, sim.theta, sim.bc)
-            T.lap(S_UPDATE)
-            T.bytes(C_HALO_B, reverse_exchange(dom, sim.acc[..., D_V1:D_U1 + 1], sim.no_mask))
-            T.lap(S_HALO)
-            remap_velocity(sim.acc, sim.nodes)
-            T.bytes(C_HALO_B, forward_exchange(dom, sim.nodes, sim.bc))
-            T.lap(S_HALO)
-            div1 = node_divergence(sim.nodes, sim.cls, sim.inv_h, sim.acc, sim.r_node0, s.h, s.alpha)
-            shorter = sim.divv_limited(div1, dt)
-            if shorter is None:
-                break
-            dt = shorter
+        if attempt:
+            self.grid(sim)
+        velocity_update(P.f, P.f_new, P.n, sim.acc, sim.nodes, sim.geo, sim.ints, dt, smooth, sim.theta, sim.bc)
+        T.lap(S_UPDATE)
+        T.bytes(C_HALO_B, reverse_exchange(dom, sim.acc[..., D_V1:D_U1 + 1], sim.no_mask))
+        T.lap(S_HALO)
+        remap_velocity(sim.acc, sim.nodes)
+        T.bytes(C_HALO_B, forward_exchange(dom, sim.nodes, sim.bc))
+        T.lap(S_HALO)
+        return node_divergence(sim.nodes, sim.cls, sim.inv_h, sim.acc, sim.r_node0, s.h, s.alpha)
+
+    def update(self, sim, dt, smooth):
+        s, P = sim.setup, sim.P
+        dt = self._limited(sim, dt, lambda attempt, dt: self._velocities(sim, attempt, dt, smooth))
         return (dt,) + compatible_update(P.f, P.f_new, P.mat, s.e_min, P.n, P.p, P.c, sim.acc, sim.geo, sim.ints, dt,
                                          sim.B, sim.B2, sim.bc, sim.dest, sim.local)
 

@@ -11,7 +11,7 @@ from .domain.migrate import migrate, redistribute, remove_marked
 from .fields import F_E, F_R, F_RHO, F_Z
 from .particles import Particles, paint
 from .schemes import SCHEMES
-from .step import G, N_ACC, N_ACC_COMPATIBLE, N_NODE, N_NODE_COMPATIBLE
+from .step import G
 from .step.split import count_splits, split_particles
 from .step.update import (L_IE, L_KE, L_MASS, L_MIN_RHO, L_MR, L_MZ, L_OUT_IE, L_OUT_KE, L_OUT_MASS,
                           L_OUT_MR, L_OUT_MZ, N_LEDGER, N_SUM)
@@ -72,9 +72,9 @@ class Simulation:
     def _allocate_grid(self):
         """Node arrays of this rank's frame (again after the cuts move)."""
         dom = self.dom
-        self.acc = np.zeros(dom.shape + (N_ACC_COMPATIBLE if self.scheme.compatible else N_ACC,))       # particle->grid sums, then node derivatives
+        self.acc = np.zeros(dom.shape + (self.scheme.acc_slots,))     # particle->grid sums, then node derivatives
         self.mask = np.zeros(dom.shape, dtype=np.int32)
-        self.nodes = np.zeros(dom.shape + (N_NODE_COMPATIBLE if self.scheme.compatible else N_NODE,))
+        self.nodes = np.zeros(dom.shape + (self.scheme.node_slots,))
         self.cls = np.zeros(dom.shape, dtype=np.int8)
         self.no_mask = np.zeros(dom.shape, dtype=np.int32)    # the second deposit (compatible form) has no materials
         # [nz, nr, oz, or_]: the global node index of local node 0

@@ -31,7 +31,17 @@ def once(tree, args, ranks, out):
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=tempfile.gettempdir())
     if proc.returncode:
         sys.exit(f"{tree}: exit {proc.returncode}\n{proc.stderr[-2000:]}")
-    return run_rate(out)[0]
+    return run_rate(out)[0], stage_ms(out)
+
+
+def stage_ms(path):
+    """Milliseconds per step of each stage (mean rank, from /timings), the first two steps left out."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        t = f["timings"]
+        names = [x.decode() if isinstance(x, bytes) else str(x) for x in t.attrs["stages"]]
+        ms = t["seconds_mean"][:][2:].mean(axis=0) * 1e3
+    return {k: float(v) for k, v in zip(names, ms) if k != "io"}
 
 
 def main():
@@ -47,16 +57,19 @@ def main():
     print(f"# {ROOT} against {trees['other']}: {a.particles} particles, {a.steps} steps, {a.ranks} rank(s), "
           f"load {os.getloadavg()[0]:.1f}")
     for force in ("seed", "compatible"):
-        best = {k: 0.0 for k in trees}
+        best = {k: (0.0, None) for k in trees}
         for rep in range(a.repeat + 1):           # the first round warms both caches
             for name, tree in trees.items():
                 out = tmp / f"{name}.h5"
                 args, _ = deck_args(a.particles, a.steps, str(out), force=force)
-                rate = once(tree, args, a.ranks, out)
-                if rep:
-                    best[name] = max(best[name], rate)
-        print(f"{force:10s} this {best['this']:.3e}  other {best['other']:.3e}  ratio {best['this'] / best['other']:.3f}"
-              "  (particle-steps/s per rank)", flush=True)
+                rate, stages = once(tree, args, a.ranks, out)
+                if rep and rate > best[name][0]:
+                    best[name] = (rate, stages)
+        (r1, s1), (r2, s2) = best["this"], best["other"]
+        print(f"{force:10s} this {r1:.3e}  other {r2:.3e}  ratio {r1 / r2:.3f}  (particle-steps/s per rank, best "
+              f"of {a.repeat})", flush=True)
+        for name, st in (("this", s1), ("other", s2)):
+            print(f"{'':10s} {name:5s} ms/step: " + ", ".join(f"{k} {v:.2f}" for k, v in st.items() if v >= 0.005))
 
 
 if __name__ == "__main__":

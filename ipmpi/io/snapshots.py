@@ -20,13 +20,12 @@ from ..step import N_PT, N_U, N_V
 _KILL_AT = int(os.environ.get("IPMPI_FAULT_KILL_SNAPSHOT", "-1"))
 
 
-
 def particle_columns(P, p, n):
     """(name, data, dtype) of every particle dataset of a snapshot: the registry's snapshot fields
     (fields.py) and the pressure p of the state, which is derived, not stored."""
     lay = P.layout
-    cols = [(f.name, lay.get(P, f.name, n), np.dtype(f.dtype)) for f in lay.snapshot_fields()]
-    return cols[:10] + [("p", p[:n], np.dtype(np.float64))] + cols[10:]
+    return [(f.name, lay.get(P, f.name, n), np.dtype(f.dtype)) for f in lay.snapshot_fields()] + \
+        [("p", p[:n], np.dtype(np.float64))]
 
 
 class OutputFile:

@@ -156,8 +156,11 @@ def energy_from_pressure(kind, par, rho, p):
     if kind == EOS_STIFFENED_GAS:
         return (p + par[0] * par[1]) / ((par[0] - 1.0) * rho)
     if kind == EOS_MIE_GRUNEISEN or kind == EOS_JWL:
-        p0, _ = p_c2(kind, par, rho, 0.0)          # p is linear in e: p = p0 + (dp/de) e
-        p1, _ = p_c2(kind, par, rho, 1.0)
+        free = par.copy()                           # the law without the tension cutoff, which is not linear
+        if kind == EOS_MIE_GRUNEISEN:
+            free[4] = -np.inf
+        p0, _ = p_c2(kind, free, rho, 0.0)          # p is linear in e: p = p0 + (dp/de) e
+        p1, _ = p_c2(kind, free, rho, 1.0)
         return (p - p0) / (p1 - p0)
     if kind == EOS_TILLOTSON:
         lo, hi = 0.0, 1.0

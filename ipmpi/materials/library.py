@@ -174,12 +174,16 @@ class Material:
     def burn_kind(self):
         return self.burn.burn
 
+    @property
+    def p_min(self):
+        """The tension cutoff: -spall, or none."""
+        return -math.inf if self.spall is None else -self.spall
+
     def params(self):
-        """The EOS parameters in the law's order (eos.py)."""
+        """The EOS parameters in the law's order (eos.py); p_min is the material's, not a deck key of the EOS."""
         out = np.zeros(E.N_EOS_PAR)
         for k, name in enumerate(self.eos.PARAMS):
-            out[k] = -self.spall if (name == "p_min" and self.spall is not None) else \
-                (-math.inf if name == "p_min" else getattr(self.eos, name))
+            out[k] = self.p_min if name == "p_min" else getattr(self.eos, name)
         return out
 
 

@@ -179,3 +179,13 @@ def test_water_air_star_state_satisfies_both_jump_conditions():
     rL = sol.rho_star_L
     c0, cs = math.sqrt(4.4 * 1.6e9 / 1000.0), math.sqrt(4.4 * (ps + 6e8) / rL)
     assert abs((0 + 2 * c0 / 3.4) - (us + 2 * cs / 3.4)) < 1e-9 * c0
+
+
+def test_mie_gruneisen_tension_cutoff_and_its_inverse():
+    """With spall the pressure never falls below -spall; e(rho, p) inverts the law itself (linear in e),
+    not the clamped pressure, so a region painted in tension gets the state the law gives."""
+    kind, par = _par("mie_gruneisen", **COPPER, spall=0.012)
+    assert E.p_c2(kind, par, 8.0, 0.0)[0] == -0.012                  # the law gives -0.128 here
+    e = E.internal_energy(kind, par, 8.0, 0.001)
+    _, free = _par("mie_gruneisen", **COPPER)
+    assert abs(E.p_c2(kind, free, 8.0, e)[0] - 0.001) < 1e-12
