@@ -15,7 +15,15 @@ if "NUMBA_CACHE_DIR" not in _os.environ:
     _hash = _hashlib.sha1()
     for _f in sorted(_here.rglob("*.py")):
         _hash.update(_f.relative_to(_here).as_posix().encode() + b"\0" + _f.read_bytes())
-    _os.environ["NUMBA_CACHE_DIR"] = str(_here / "__pycache__" / f"numba-{_hash.hexdigest()[:12]}")
+    _name = f"numba-{_hash.hexdigest()[:12]}"
+    _dir = _here / "__pycache__" / _name           # beside the package, as numba's own default
+    try:
+        _dir.mkdir(parents=True, exist_ok=True)
+        if not _os.access(_dir, _os.W_OK):
+            raise OSError
+    except OSError:                                 # a read-only installation: the user's cache
+        _dir = _Path(_os.environ.get("XDG_CACHE_HOME") or _Path.home() / ".cache") / "ipmpi" / _name
+    _os.environ["NUMBA_CACHE_DIR"] = str(_dir)
     import sys as _sys
     if "numba" in _sys.modules:            # numba read its settings already
         from numba.core import config as _config
