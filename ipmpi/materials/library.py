@@ -36,6 +36,12 @@ NonNeg = Annotated[float, Field(ge=0)]
 
 class _Part(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True)
+    IMPLEMENTED: ClassVar[bool] = True     # False: in the deck format, refused at set-up until its issue lands
+
+
+def _by_tag(tag, *models):
+    """{tag value: model} of the models whose tag key (eos, strength, burn) is a Literal."""
+    return {m.model_fields[tag].annotation.__args__[0]: m for m in models}
 
 
 # ---------------------------------------------------------------- equations of state
@@ -97,14 +103,12 @@ class JWL(_Part):
     E_MIN: ClassVar[float] = -math.inf
 
 
-EOS_MODELS = {m.model_fields["eos"].annotation.__args__[0]: m
-              for m in (IdealGas, StiffenedGas, MieGruneisen, Tillotson, JWL)}
+EOS_MODELS = _by_tag("eos", IdealGas, StiffenedGas, MieGruneisen, Tillotson, JWL)
 
 
 # ---------------------------------------------------------------- strength
 class NoStrength(_Part):
     strength: Literal["none"] = "none"
-    IMPLEMENTED: ClassVar[bool] = True
 
 
 class ElasticPlastic(_Part):
@@ -130,13 +134,12 @@ class JohnsonCook(_Part):
     IMPLEMENTED: ClassVar[bool] = False
 
 
-STRENGTH_MODELS = {"none": NoStrength, "elastic_plastic": ElasticPlastic, "johnson_cook": JohnsonCook}
+STRENGTH_MODELS = _by_tag("strength", NoStrength, ElasticPlastic, JohnsonCook)
 
 
 # ---------------------------------------------------------------- burn
 class NoBurn(_Part):
     burn: Literal["none"] = "none"
-    IMPLEMENTED: ClassVar[bool] = True
 
 
 class ProgrammedBurn(_Part):
@@ -151,7 +154,7 @@ class IgnitionGrowth(_Part):
     IMPLEMENTED: ClassVar[bool] = False
 
 
-BURN_MODELS = {"none": NoBurn, "programmed": ProgrammedBurn, "ignition_growth": IgnitionGrowth}
+BURN_MODELS = _by_tag("burn", NoBurn, ProgrammedBurn, IgnitionGrowth)
 
 COMMON = ("spall",)           # keys of any material
 
