@@ -33,6 +33,14 @@ class DeckError(Exception):
         where = f"{self.source}: " + (f"{key}: " if key else "")
         super().__init__(where + what)
 
+    @classmethod
+    def plain(cls, text):
+        """A DeckError whose message is `text` as composed elsewhere (on another rank)."""
+        exc = cls.__new__(cls)
+        Exception.__init__(exc, text)
+        exc.source, exc.key, exc.what = "", None, text
+        return exc
+
 
 # ---------------------------------------------------------------- schema
 class _Table(BaseModel):
@@ -349,6 +357,16 @@ class Setup:
     def to_toml(self):
         import tomli_w
         return tomli_w.dumps(_drop_none(self.deck.model_dump(mode="python")))
+
+    def physics_hash(self):
+        """A hash of what a restart must keep (CONTRACT.md --restart): the grid, the boundaries and the
+        materials of the deck.  The run section, numerics and regions may change between the parts."""
+        import hashlib
+        import json
+        d = self.deck.model_dump(mode="json")
+        keep = {"grid": {k: d["grid"][k] for k in ("geometry", "lo", "hi", "h")},
+                "boundary": d.get("boundary"), "materials": d.get("materials")}
+        return hashlib.sha1(json.dumps(keep, sort_keys=True).encode()).hexdigest()
 
 
 def _drop_none(obj):

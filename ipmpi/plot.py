@@ -612,8 +612,14 @@ def plot_snapshot(h5_path, field="rho", snapshot=-1, out=None) -> str:
     See :func:`snapshot_figure` for `field` and `snapshot`; `out` defaults to
     ``<stem>.png`` (field rho) or ``<stem>_<field>.png`` beside the file.
     """
-    fig = snapshot_figure(h5_path, field=field, snapshot=snapshot)
     out = os.fspath(out) if out is not None else default_output(h5_path, field)
+    suffix = os.path.splitext(out)[1].lower().lstrip(".")
+    from matplotlib.figure import Figure
+    kinds = Figure().canvas.get_supported_filetypes()
+    if suffix not in kinds:
+        raise PlotError(f"-o {out}: '{suffix or '(none)'}' is not a picture format matplotlib writes "
+                        f"(allowed: {', '.join(sorted(kinds))})")
+    fig = snapshot_figure(h5_path, field=field, snapshot=snapshot)
     try:
         fig.savefig(out, dpi=110)
     except OSError as exc:
@@ -623,7 +629,7 @@ def plot_snapshot(h5_path, field="rho", snapshot=-1, out=None) -> str:
 
 def _parser():
     p = argparse.ArgumentParser(
-        prog="ipmpi plot",
+        prog="ipmpi plot", allow_abbrev=False,
         description="Draw one snapshot of an ipmpi HDF5 file to a PNG picture, "
                     "with the exact solution when the file names a reference.",
     )

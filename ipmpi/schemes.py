@@ -16,6 +16,7 @@ and declares what it needs of the arrays: ``acc_slots`` and ``node_slots`` (step
 """
 from .diagnostics.timings import C_HALO_B, S_HALO, S_NODES, S_P2G, S_UPDATE
 from .domain.halo import forward_exchange, reverse_exchange
+from .faults import injected
 from .fields import CORE_FLOAT
 from .step import D_U1, D_V1, N_ACC, N_ACC_COMPATIBLE, N_NODE, N_NODE_COMPATIBLE
 from .step.compatible import compatible_update, node_divergence, remap_velocity, velocity_update
@@ -36,6 +37,8 @@ class Scheme:
         """Stage I, the reverse and forward exchanges, node values and classes (seed 3.1; METHOD.md 11)."""
         s, dom, P, T = sim.setup, sim.dom, sim.P, sim.timings
         T.start()
+        if injected("p2g", sim.step_count + 1, dom.rank):
+            raise RuntimeError("injected failure in stage I (IPMPI_FAULT_RAISE)")
         smax, nbad = particle_to_grid(P.f, P.mat, P.n, s.eos_kind, s.eos_par, s.e_min, sim.geo, sim.ints, sim.bc,
                                       sim.acc, sim.mask, P.p, P.c, self.compatible)
         T.lap(S_P2G)

@@ -8,6 +8,7 @@ from .diagnostics.timings import C_MIG_B, S_BALANCE, S_MIGRATE, S_NODES, S_RED, 
 from .domain.balance import balanced_cuts, imbalance, predicted_counts
 from .domain.decomposition import Domain
 from .domain.migrate import migrate, redistribute, remove_marked
+from .faults import injected
 from .fields import F_E, F_R, F_RHO, F_Z
 from .particles import Particles, paint
 from .schemes import SCHEMES
@@ -89,6 +90,13 @@ class Simulation:
         """Stages I and II and the node derivatives, on the current particles (the scheme's grid part)."""
         return self.scheme.grid(self)
 
+    def output_stage(self):
+        """The grid stage for a snapshot (node fields, and P.p of this state), charged to no stage:
+        the time loop counts it as I/O."""
+        held = self.timings.now.copy()
+        self.grid_stage()
+        self.timings.now[:] = held
+
     def time_step(self, smax, nbad, max_div, t_stop):
         """Global dt = cfl h / max(c + |v|), limited by |divV| dt <= divv_limit (METHOD.md 3)."""
         dt = self.cfl * self.setup.h / smax if smax > 0.0 else np.inf
@@ -116,6 +124,11 @@ class Simulation:
         if self.dest.size < P.capacity:
             self.dest = np.zeros(P.capacity, dtype=np.int8)
         dt_asked = dt
+        if injected("update", self.step_count + 1, dom.rank):
+            raise RuntimeError("injected failure in the particle update (IPMPI_FAULT_RAISE)")
+        if injected("nan", self.step_count + 1, dom.rank):
+            self.nodes[:] = np.nan                  # a numerical breakdown on this rank only (the tests')
+            self.acc[:] = np.nan
         dt, nbad, first, n_leave = self.scheme.update(self, dt, smooth)
         T.lap(S_UPDATE)
         if dt < dt_asked and dt < 1e-12 * max(s.t_end, 1e-300):     # the |divV| dt limit shortened it to nothing
@@ -123,8 +136,9 @@ class Simulation:
         sums = dom.sum_array(np.concatenate([self.local[:N_SUM], [nbad, P.n - n_leave]]))
         T.lap(S_RED)
         if sums[N_SUM] > 0:
-            where = dom.world.gather(None if nbad == 0 else self._describe(P.f_new, first), root=0)
-            where = next((w for w in where if w), "") if dom.rank == 0 else ""
+            # composed on the rank that found it, the same text on every rank (the file's message is collective)
+            where = dom.world.allgather(None if nbad == 0 else self._describe(P.f_new, first))
+            where = next((w for w in where if w), "")
             raise Breakdown(f"bad state after the update (NaN, rho <= 0 or e < 0) in {int(sums[N_SUM])} "
                             f"particle(s){': first ' + where if where else ''}")
         P.commit(self.scheme.written)

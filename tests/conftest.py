@@ -21,10 +21,11 @@ def run_ipmpi(args, ranks=1, cwd=None, timeout=900, check=None):
 
 
 @pytest.fixture(scope="session")
-def warm_cache():
-    """Compile the kernels once, before tests start several ranks at once."""
-    run_ipmpi(["sod", "--set", "run.t_end=1e-4", "--set", "grid.h=0.01", "--out", "/tmp/ipmpi_warm.h5", "--quiet"],
-              check=0)
+def warm_cache(tmp_path_factory):
+    """Compile the kernels once, before tests start several ranks at once (an output of this session's
+    own: an output belongs to one run, and test sessions may run side by side)."""
+    out = tmp_path_factory.mktemp("warm") / "warm.h5"
+    run_ipmpi(["sod", "--set", "run.t_end=1e-4", "--set", "grid.h=0.01", "--out", out, "--quiet"], check=0)
     return True
 
 

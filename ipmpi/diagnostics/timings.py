@@ -120,3 +120,21 @@ def run_rate(path):
     on = np.isin(led_steps, steps)
     psteps = float(parts[on].sum())
     return psteps / max(sec, 1e-300) / ranks, sec, int(steps.size)
+
+
+RUN_FIGURES = ("loop_seconds", "io_seconds", "steps_seconds", "particle_steps", "steps", "t_reached",
+               "rate_per_rank", "ranks")
+
+
+def run_figures(path):
+    """The figures of a run's end-of-run line, from the attributes of the output file's /timings (written
+    when the run ends; for a restarted run, those of the part after the restart): loop_seconds (wall time of
+    the time loop), io_seconds (snapshots and checkpoints in it), steps_seconds (the difference),
+    particle_steps, steps, t_reached, rate_per_rank (particle_steps / steps_seconds / ranks) and ranks.
+    None if the run did not end (killed) or the file predates them."""
+    import h5py
+    with h5py.File(path, "r") as f:
+        if "timings" not in f or "rate_per_rank" not in f["timings"].attrs:
+            return None
+        a = f["timings"].attrs
+        return {k: (int(a[k]) if k in ("particle_steps", "steps", "ranks") else float(a[k])) for k in RUN_FIGURES}

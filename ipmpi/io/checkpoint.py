@@ -18,6 +18,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+from mpi4py import MPI
 
 from .. import __version__
 from ..deck import DeckError
@@ -46,7 +47,11 @@ def list_checkpoints(output):
 
 
 def write_checkpoint(sim, out_count, keep):
-    """Collective: write a checkpoint of the simulation's state; returns its path."""
+    """Collective: write a checkpoint of the simulation's state; returns its path.  A failure on any
+    rank (disk full, an I/O error) is a Failure (exit 4) on all, and the .part file is removed."""
+    from ..domain.agree import Watch
+    from ..faults import injected as _fault
+    from .snapshots import EXIT_IO, check_space
     dom, setup, P = sim.dom, sim.setup, sim.P
     comm = dom.world
     counts = np.array(comm.allgather(P.n), dtype=np.int64)
@@ -56,34 +61,39 @@ def write_checkpoint(sim, out_count, keep):
     path = checkpoint_path(setup.output, sim.step_count)
     part = path + ".part"
     sim.timings.reduce()
-    with h5py.File(part, "w", driver="mpio", comm=comm) as f:
-        a = f.attrs
-        a["kind"] = KIND
-        a["ipmpi_version"] = __version__
-        a["deck"] = setup.to_toml()
-        a["source"] = setup.source
-        a["output"] = str(setup.output)
-        a["geometry"] = "axisymmetric" if setup.axi else "planar"
-        a["lo"], a["hi"], a["h"] = np.array(setup.lo), np.array(setup.hi), setup.h
-        a["materials"] = np.array(setup.material_names, dtype=h5py.string_dtype())
-        a["step"], a["time"] = sim.step_count, sim.t
-        a["ranks"], a["decomposition"] = dom.size, np.array(dom.dims)
-        a["cuts_z"], a["cuts_r"] = dom.bz, dom.br
-        a["rank_counts"] = counts
-        a["snapshot_count"] = out_count
-        a["n_far"] = int(comm.allreduce(sim.n_far))
-        a["complete"] = False
-        grp = f.create_group("particles")
-        lay = P.layout
-        for fld in lay.fields:
-            ds = grp.create_dataset(fld.name, shape=(total,), dtype=np.float64 if fld.kind == FLOAT else np.int64)
-            if n:
-                ds[off:off + n] = lay.get(P, fld.name, n)
-        _write_table(f, "ledger", sim.ledger.table(), dom.rank == 0)
-        g = f.create_group("timing_history")
-        _write_history(g, sim.timings, dom.rank == 0)
-        a["complete"] = True
-    comm.Barrier()
+    lay = P.layout
+    need = int(1.1 * total * (lay.nf + lay.ni) * 8 + 2 * len(sim.ledger.rows) * 16 * 8 + 256 * 1024)
+    watch = Watch(comm, EXIT_IO, f"writing the checkpoint {path}")
+    if dom.rank == 0:
+        try:
+            check_space(part, need)
+        except OSError as exc:
+            watch.keep(exc)
+    ok = comm.allreduce(int(watch.error is None), op=MPI.MIN)
+    f = None
+    try:
+        if ok:
+            f = h5py.File(part, "w", driver="mpio", comm=comm)
+            _write_checkpoint_body(f, sim, watch, counts, off, total, n, out_count)
+    except Exception as exc:     # noqa: BLE001
+        watch.arm(exc)
+    finally:
+        if f is not None:
+            try:
+                f.close()
+            except Exception as exc:   # noqa: BLE001
+                watch.arm(exc)
+    if _fault("checkpoint", sim.step_count, dom.rank):
+        watch.keep(OSError(5, "injected I/O error (IPMPI_FAULT_RAISE)"))
+    try:
+        watch.agree()
+    except Exception:
+        if dom.rank == 0:
+            try:
+                os.unlink(part)
+            except OSError:
+                pass
+        raise
     if dom.rank == 0:
         os.replace(part, path)
         for old in list_checkpoints(setup.output)[:-keep]:
@@ -95,23 +105,58 @@ def write_checkpoint(sim, out_count, keep):
     return path
 
 
-def _write_table(f, name, table, writer):
+def _write_checkpoint_body(f, sim, watch, counts, off, total, n, out_count):
+    from .snapshots import _raw
+    dom, setup, P = sim.dom, sim.setup, sim.P
+    a = f.attrs
+    a["kind"] = KIND
+    a["ipmpi_version"] = __version__
+    a["deck"] = setup.to_toml()
+    a["physics_hash"] = setup.physics_hash()
+    a["source"] = setup.source
+    a["output"] = str(setup.output)
+    a["geometry"] = "axisymmetric" if setup.axi else "planar"
+    a["lo"], a["hi"], a["h"] = np.array(setup.lo), np.array(setup.hi), setup.h
+    a["materials"] = np.array(setup.material_names, dtype=h5py.string_dtype())
+    a["step"], a["time"] = sim.step_count, sim.t
+    a["ranks"], a["decomposition"] = dom.size, np.array(dom.dims)
+    a["cuts_z"], a["cuts_r"] = dom.bz, dom.br
+    a["rank_counts"] = counts
+    a["snapshot_count"] = out_count
+    a["n_far"] = int(dom.world.allreduce(sim.n_far))
+    a["complete"] = False
+    grp = f.create_group("particles")
+    lay = P.layout
+    for fld in lay.fields:
+        ds = grp.create_dataset(fld.name, shape=(total,), dtype=np.float64 if fld.kind == FLOAT else np.int64)
+        if n:
+            _raw(watch, ds, slice(off, off + n), lay.get(P, fld.name, n))
+    _write_table(f, "ledger", sim.ledger.table(), dom.rank == 0, watch)
+    g = f.create_group("timing_history")
+    _write_history(g, sim.timings, dom.rank == 0, watch)
+    a["complete"] = bool(dom.world.allreduce(int(watch.error is None), op=MPI.MIN))
+
+
+def _write_table(f, name, table, writer, watch):
+    from .snapshots import _raw
     grp = f.create_group(name)
     for col, data in table.items():
         ds = grp.create_dataset(col, shape=data.shape, dtype=np.float64)
         if writer and data.size:
-            ds[:] = data
+            _raw(watch, ds, slice(None), data)
 
 
-def _write_history(g, T, writer):
+def _write_history(g, T, writer, watch):
     from ..diagnostics.timings import ROW
+    from .snapshots import _raw
     n = T.h_count
     ds_s = g.create_dataset("step", shape=(n,), dtype=np.int64)
     ds_m = g.create_dataset("max", shape=(n, ROW), dtype=np.float64)
     ds_a = g.create_dataset("mean", shape=(n, ROW), dtype=np.float64)
     if writer and n:
         steps, mx, mean = T.history()
-        ds_s[:], ds_m[:], ds_a[:] = steps, mx, mean
+        for ds, data in ((ds_s, steps), (ds_m, mx), (ds_a, mean)):
+            _raw(watch, ds, slice(None), data)
 
 
 class RestartState:
@@ -122,9 +167,26 @@ class RestartState:
 def read_state(path, comm, setup, size_dims):
     """Collective: read a checkpoint, or the last complete snapshot of an output file.
 
-    size_dims: (ranks, dims) of the job that will continue.  Raises DeckError
-    (exit 2) for a file that is missing, not ipmpi's, or made with another grid."""
-    path = str(path)
+    size_dims: (ranks, dims) of the job that will continue.  Raises DeckError (exit 2) on every rank
+    for a file that is missing, not ipmpi's, made with another grid or deck, damaged or incomplete
+    (the ranks agree on it: domain/agree.py)."""
+    from ..domain.agree import Failure, agree, describe
+    st, error = None, None
+    try:
+        st = _read_state(str(path), comm, setup, size_dims)
+    except DeckError as exc:
+        error = exc
+    except Exception as exc:      # noqa: BLE001 -- a damaged file: h5py's OSError, a KeyError of a missing dataset
+        error = DeckError(path, None, f"--restart: the file is damaged or incomplete ({describe(exc)})")
+    try:
+        agree(comm, None if error is None else str(error), 2, "--restart")
+    except Failure:
+        first = comm.allgather(None if error is None else str(error))
+        raise DeckError.plain(next(t for t in first if t))
+    return st
+
+
+def _read_state(path, comm, setup, size_dims):
     if not os.path.isfile(path):
         raise DeckError(path, None, "--restart: no such file")
     try:
@@ -138,6 +200,7 @@ def read_state(path, comm, setup, size_dims):
             if not a.get("complete", False):
                 raise DeckError(path, None, "--restart: this checkpoint was not completely written")
             _check_grid(path, a, setup)
+            _check_deck(path, a, setup)
             st.source = "checkpoint"
             st.step, st.time = int(a["step"]), float(a["time"])
             st.snapshot_count = int(a["snapshot_count"])
@@ -153,6 +216,7 @@ def read_state(path, comm, setup, size_dims):
             st.history = (hist["step"][:], hist["max"][:], hist["mean"][:])
         elif "snapshots" in f and "ipmpi_version" in a:
             _check_grid(path, a, setup)
+            _check_deck(path, a, setup)
             names = [k for k in sorted(f["snapshots"]) if f["snapshots"][k].attrs.get("complete", False)]
             if not names:
                 raise DeckError(path, None, "--restart: the output file holds no complete snapshot")
@@ -234,6 +298,31 @@ def _history_from_output(t, step):
         mx[:, col] = t[name + "_max"][:][keep]
         mean[:, col] = t[name + "_mean"][:][keep]
     return t["step"][:][keep], mx, mean
+
+
+def _check_deck(path, a, setup):
+    """A file that records its deck's physics hash (Setup.physics_hash) continues only with that deck."""
+    have = a.get("physics_hash")
+    if have is not None and str(have) != setup.physics_hash():
+        raise DeckError(path, None, "--restart: the file was written by a deck with other grid, boundaries or "
+                        "materials than this one (a restart continues the same problem; run.*, numerics and "
+                        "regions may change)")
+
+
+def check_output_continues(path, setup):
+    """--restart into an existing output: it must be an ipmpi output of the same deck (DeckError, exit 2).
+    Every rank reads the same attributes, so every rank decides the same."""
+    if not os.path.isfile(path):
+        return
+    try:
+        with h5py.File(path, "r") as f:
+            a = dict(f.attrs)
+    except OSError:
+        raise DeckError(path, "--out", "--restart would continue into this file, but it is not an HDF5 file")
+    if "ipmpi_version" not in a or a.get("kind", "") == KIND:
+        raise DeckError(path, "--out", "--restart would continue into this file, but it is not an ipmpi output")
+    _check_grid(path, a, setup)
+    _check_deck(path, a, setup)
 
 
 def _check_grid(path, a, setup):

@@ -12,9 +12,14 @@ import signal
 
 import h5py
 import numpy as np
+from mpi4py import MPI
 
 from .. import __version__
+from ..domain.agree import Watch, collectively
+from ..faults import injected as _fault
 from ..step import N_PT, N_U, N_V
+
+EXIT_IO = 4
 
 # tests set IPMPI_FAULT_KILL_SNAPSHOT=N to kill the process in the middle of writing snapshot N
 _KILL_AT = int(os.environ.get("IPMPI_FAULT_KILL_SNAPSHOT", "-1"))
@@ -37,7 +42,7 @@ class OutputFile:
         if resume is not None:
             self._resume(resume)
             return
-        with self._open("w") as f:
+        def body(f, watch):
             a = f.attrs
             a["ipmpi_version"] = __version__
             a["title"] = setup.title
@@ -51,7 +56,9 @@ class OutputFile:
             a["decomposition"] = np.array(dom.dims)
             a["materials"] = np.array(setup.material_names, dtype=h5py.string_dtype())
             a["reference"] = setup.reference
+            a["physics_hash"] = setup.physics_hash()
             f.create_group("snapshots")
+        self._write("the new file", body, mode="w")
         self.count = 0
 
     def _resume(self, count):
@@ -61,7 +68,7 @@ class OutputFile:
             self.__init__(self.dom, self.setup, self.path)
             self.count = count
             return
-        with self._open("a") as f:
+        def body(f, watch):
             if "snapshots" not in f:
                 f.create_group("snapshots")
             for name in sorted(f["snapshots"]):
@@ -71,10 +78,34 @@ class OutputFile:
             f.attrs["decomposition"] = np.array(self.dom.dims)
             f.attrs["restarts"] = int(f.attrs.get("restarts", 0)) + 1
             f.attrs["status"] = "running"
+        self._write("the restarted run's start", body)
         self.count = count
 
     def _open(self, mode):
         return h5py.File(self.path, mode, driver="mpio", comm=self.dom.world)
+
+    def collective(self, fn, what):
+        """fn() on every rank; a failure on any is a Failure (exit 4) on all (domain/agree.py)."""
+        return collectively(self.dom.world, fn, EXIT_IO, f"writing {what} of {self.path}")
+
+    def _write(self, what, body, mode="a"):
+        """Open the file, body(f, watch), close it: collectively, with the ranks agreeing on any error.
+        body defers the errors of its independent writes (watch.keep) and goes on with the collective
+        calls, so that no rank waits alone; an error out of a collective call arms the last resort."""
+        watch = Watch(self.dom.world, EXIT_IO, f"writing {what} of {self.path}")
+        f = None
+        try:
+            f = self._open(mode)
+            body(f, watch)
+        except Exception as exc:         # noqa: BLE001
+            watch.arm(exc)
+        finally:
+            if f is not None:
+                try:
+                    f.close()
+                except Exception as exc:  # noqa: BLE001
+                    watch.arm(exc)
+        watch.agree()
 
     def write_snapshot(self, time, step, P, p, nodes, cls, ledger, timings=None):
         dom, setup = self.dom, self.setup
@@ -85,7 +116,10 @@ class OutputFile:
         off = int(sum(counts[:dom.rank]))
         total = int(sum(counts))
         n = P.n
-        with self._open("a") as f:
+        what = f"snapshot {self.count}"
+        need = snapshot_bytes(P.layout, total, setup, ledger, timings)
+        self.collective(lambda: check_space(self.path, need) if dom.rank == 0 else None, what)
+        def body(f, watch):
             g = f["snapshots"].create_group(f"{self.count:06d}")
             g.attrs["time"] = time
             g.attrs["step"] = step
@@ -97,7 +131,7 @@ class OutputFile:
             for k, (name, data, dtype) in enumerate(particle_columns(P, p, n)):
                 ds = part.create_dataset(name, shape=(total,), dtype=dtype)
                 if n:
-                    ds[off:off + n] = data
+                    _raw(watch, ds, slice(off, off + n), data)
                 if k == 4 and self.count == _KILL_AT:
                     f.flush()
                     os.kill(os.getpid(), signal.SIGKILL)   # fault injection for the tests: die mid-snapshot
@@ -110,14 +144,21 @@ class OutputFile:
             for name, data, dtype in (("p", nodes[..., N_PT], np.float64), ("u", nodes[..., N_U], np.float64),
                                       ("v", nodes[..., N_V], np.float64), ("node_class", cls, np.int8)):
                 ds = grid.create_dataset(name, shape=shape, dtype=dtype)
-                ds[gz:gz + (z1 - z0), gr:gr + (r1 - r0)] = np.ascontiguousarray(data[z0:z1, r0:r1])
-            self._write_ledger(f, ledger)
+                _raw(watch, ds, (slice(gz, gz + (z1 - z0)), slice(gr, gr + (r1 - r0))),
+                    np.ascontiguousarray(data[z0:z1, r0:r1]))
+            if _fault("snapshot-meta", self.count, dom.rank):
+                raise OSError(5, "injected I/O error in a collective call (IPMPI_FAULT_RAISE)")
+            if _fault("snapshot", self.count, dom.rank):
+                watch.keep(OSError(5, "injected I/O error in this rank's write (IPMPI_FAULT_RAISE)"))
+            self._write_ledger(f, ledger, watch)
             if timings is not None:
-                self._write_timings(f, timings, rank_totals)
-            g.attrs["complete"] = True
+                self._write_timings(f, timings, rank_totals, watch)
+            # an attribute write is collective: every rank writes the same value
+            g.attrs["complete"] = bool(dom.world.allreduce(int(watch.error is None), op=MPI.MIN))
+        self._write(what, body)
         self.count += 1
 
-    def _write_ledger(self, f, ledger):
+    def _write_ledger(self, f, ledger, watch):
         """The whole ledger so far, written beside the old one and then moved over it."""
         table = ledger.table()
         if "ledger.new" in f:
@@ -126,12 +167,12 @@ class OutputFile:
         for name, col in table.items():
             ds = grp.create_dataset(name, shape=col.shape, dtype=np.int64 if name in ("step", "particles") else np.float64)
             if self.dom.rank == 0 and col.size:
-                ds[:] = col
+                _raw(watch, ds, slice(None), col)
         if "ledger" in f:
             del f["ledger"]
         f.move("ledger.new", "ledger")
 
-    def _write_timings(self, f, timings, rank_totals):
+    def _write_timings(self, f, timings, rank_totals, watch):
         from ..diagnostics.timings import C_HALO_B, C_MIG_B, C_PART, NS, STAGES
         if "timings" in f:
             del f["timings"]
@@ -150,22 +191,60 @@ class OutputFile:
         reb.attrs["columns"] = np.array(["step", "time", "imbalance_before", "imbalance_after"],
                                         dtype=h5py.string_dtype())
         if self.dom.rank == 0 and timings.rebalances:
-            reb[:] = np.array(timings.rebalances)
+            _raw(watch, reb, slice(None), np.array(timings.rebalances))
         tot = grp.create_dataset("rank_seconds", shape=(self.dom.size, NS), dtype=np.float64)
         tb = grp.create_dataset("rank_bytes", shape=(self.dom.size, 2), dtype=np.float64)
         if self.dom.rank == 0:
-            tot[:] = rank_totals[:, :NS]
-            tb[:] = rank_totals[:, [C_HALO_B, C_MIG_B]]
+            every = slice(None)
+            _raw(watch, tot, every, rank_totals[:, :NS])
+            _raw(watch, tb, every, rank_totals[:, [C_HALO_B, C_MIG_B]])
             if n:
                 steps, mx, mean = timings.history()
-                ds["step"][:] = steps
-                ds["seconds_max"][:] = mx[:, :NS]
-                ds["seconds_mean"][:] = mean[:, :NS]
+                _raw(watch, ds["step"], every, steps)
+                _raw(watch, ds["seconds_max"], every, mx[:, :NS])
+                _raw(watch, ds["seconds_mean"], every, mean[:, :NS])
                 for name, col in (("halo_bytes", C_HALO_B), ("migration_bytes", C_MIG_B), ("particles", C_PART)):
-                    ds[name + "_max"][:] = mx[:, col]
-                    ds[name + "_mean"][:] = mean[:, col]
+                    _raw(watch, ds[name + "_max"], every, mx[:, col])
+                    _raw(watch, ds[name + "_mean"], every, mean[:, col])
 
-    def finish(self, status, message=""):
-        with self._open("a") as f:
+    def finish(self, status, message="", figures=None):
+        """The run's end: status, message (the same text on every rank) and, in /timings' attributes,
+        the figures of the end-of-run line (diagnostics.timings.run_figures reads them)."""
+        def body(f, watch):
             f.attrs["status"] = status
             f.attrs["message"] = message
+            if figures and "timings" in f:
+                for k, v in figures.items():
+                    f["timings"].attrs[k] = v
+        self._write("the run's status", body)
+
+
+def snapshot_bytes(layout, total, setup, ledger, timings):
+    """A generous estimate of what one snapshot adds to the file: its particle and grid datasets, the
+    ledger and timings rewritten beside the old ones (HDF5 does not give freed space back), metadata."""
+    from ..diagnostics.timings import ROW
+    particles = total * (len(layout.snapshot_fields()) + 1) * 8
+    grid = (setup.nz + 1) * (setup.nr + 1) * (3 * 8 + 1)
+    rows = len(ledger.rows) + 1
+    steps = timings.h_count if timings is not None else 0
+    return int(1.1 * (particles + grid + 2 * rows * 16 * 8 + 2 * steps * 2 * ROW * 8) + 256 * 1024)
+
+
+def check_space(path, need):
+    """Refuse (OSError ENOSPC) a write of `need` bytes to a filesystem with less free."""
+    import errno
+    st = os.statvfs(os.path.dirname(os.path.abspath(path)) or ".")
+    free = st.f_bavail * st.f_frsize
+    if free < need:
+        raise OSError(errno.ENOSPC, f"no space left on the device: about {need} bytes needed, {free} free",
+                      os.path.dirname(os.path.abspath(path)))
+
+
+def _raw(watch, ds, where, data):
+    """An independent write of this rank's part: an error is kept for the agreement, later raw writes
+    are skipped, and the collective calls go on."""
+    if watch.error is None:
+        try:
+            ds[where] = data
+        except Exception as exc:  # noqa: BLE001
+            watch.keep(exc)

@@ -1,9 +1,13 @@
 """The command line as users meet it: exit codes, one message, no traceback, no output file,
 the same under mpirun -n 2; --check; scenes; numerical breakdown (exit 3 with a final snapshot)."""
+import os
+import subprocess
+
 import h5py
 import pytest
 
 from conftest import run_ipmpi
+from ipmpi.launch import MPI_ENV, command
 
 BAD_SETS = [
     ("grid.hh=1", "grid.hh"),
@@ -77,7 +81,9 @@ def test_scenes_lists_every_scene():
 @pytest.mark.parametrize("ranks", [1, 2])
 def test_breakdown_exits_3_with_a_final_snapshot(tmp_path, ranks, warm_cache):
     out = tmp_path / "broken.h5"
-    proc = run_ipmpi(["sod", "--set", "numerics.cfl=50", "--set", "numerics.divv_limit=1", "--out", out], ranks=ranks)
+    # the node values of step 7 become NaN on the last rank (ipmpi/faults.py): the update finds the breakdown
+    env = dict(os.environ, **MPI_ENV, IPMPI_FAULT_RAISE=f"nan:7:{ranks - 1}")
+    proc = subprocess.run(command(["sod", "--out", out], ranks), env=env, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 3, proc.stderr
     assert "numerical breakdown at step" in proc.stderr and "particle id" in proc.stderr
     assert proc.stderr.count("numerical breakdown") == 1
@@ -87,6 +93,10 @@ def test_breakdown_exits_3_with_a_final_snapshot(tmp_path, ranks, warm_cache):
         assert len(snaps) >= 2 and all(f["snapshots"][s].attrs["complete"] for s in snaps)
         last = f["snapshots"][snaps[-1]]["particles"]
         assert (last["rho"][:] > 0).all() and (last["e"][:] >= 0).all()   # the last good state
+        # composed on the rank that found it, the same text in the file as on standard error
+        msg = f.attrs["message"]
+        msg = msg.decode() if isinstance(msg, bytes) else str(msg)
+        assert "particle id" in msg and f"rank {ranks - 1}" in msg and msg in proc.stderr
 
 
 def test_plot_writes_a_picture(tmp_path, warm_cache):
