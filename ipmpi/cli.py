@@ -109,7 +109,7 @@ def main(argv=None):
     t_start = time.time()
     stop = _Early()
     install_stop_handlers(stop)       # a signal during the set-up stops the run at its first step
-    claim = None
+    claim = out = None
     step = "set-up"
     try:
         from .deck import DeckError, load_deck
@@ -158,6 +158,11 @@ def main(argv=None):
     except Failure as exc:            # agreed on every rank: one message, its exit status
         say(f"error: {exc.message}" + ("; the snapshots and checkpoints written before it are complete"
                                        if exc.code == 4 else ""))
+        if out is not None:
+            try:
+                out.finish("failed", exc.message)       # if the disk still takes the status
+            except Failure:
+                pass
         return exc.code
     except KeyboardInterrupt:
         return _fail(comm, EXIT_INTERRUPTED, f"ipmpi: rank {rank}: interrupted (SIGINT twice) during {step}")

@@ -90,14 +90,15 @@ def test_read_only_output_exits_4_with_one_message(tmp_path, warm_cache):
 
 
 # ---------------------------------------------------------------- a failure on one rank
-@pytest.mark.parametrize("where,code", [("snapshot:1:1", 4), ("checkpoint:10:1", 4), ("snapshot-meta:1:1", 4),
-                                        ("p2g:5:1", 1), ("update:5:0", 1)])
-def test_a_failure_on_one_rank_ends_every_rank(tmp_path, warm_cache, where, code):
+@pytest.mark.parametrize("where,code,ranks", [("snapshot:1:1", 4, 2), ("checkpoint:10:1", 4, 2),
+                                              ("snapshot-meta:1:1", 4, 2), ("p2g:5:1", 1, 2), ("update:5:0", 1, 2),
+                                              ("snapshot:2:2", 4, 3), ("p2g:5:2", 1, 3)])
+def test_a_failure_on_one_rank_ends_every_rank(tmp_path, warm_cache, where, code, ranks):
     out = tmp_path / "f.h5"
     env = dict(os.environ, **MPI_ENV, IPMPI_FAULT_RAISE=where, IPMPI_AGREE_GRACE="5")
     args = SOD + ["--set", "run.snapshots=2", "--set", "run.checkpoint_every_steps=10", "--out", out]
     t0 = time.time()
-    proc = subprocess.run(command(args, 2), env=env, capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(command(args, ranks), env=env, capture_output=True, text=True, timeout=120)
     assert time.time() - t0 < END_S + 15        # mpirun's start and the numba cache's load
     assert proc.returncode == code, proc.stderr
     assert "injected" in proc.stderr
