@@ -25,3 +25,11 @@ A_W, A_WPT, A_WM, A_WMU, A_WMV, A_WMK, A_WVOL, A_WPV = range(8)
 D_DPTDZ, D_DPTDR, D_DUDZ, D_DVDR, D_V1, D_U1, D_HOOP = range(7)
 N_ACC = 7
 N_ACC_COMPATIBLE = 8
+
+
+# the kernels' small argument arrays (Simulation builds them):
+# geo = [z0, r0, h, z_hi, r_hi, alpha] (float), ints = [nz, nr, oz, or] (the global node index of local node 0),
+# bc = [z_lo, z_hi, r_lo, r_hi] (a boundary's kind per side)
+GEO_Z0, GEO_R0, GEO_H, GEO_ZHI, GEO_RHI, GEO_ALPHA = range(6)
+INT_NZ, INT_NR, INT_OZ, INT_OR = range(4)
+SIDE_ZLO, SIDE_ZHI, SIDE_RLO, SIDE_RHI = range(4)

@@ -36,13 +36,14 @@ from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, D_U1, D_V1, G, N_K, N_M,
 from .footprint import footprint, reflecting, sub_cell
 from .nodes import _velocity_derivative
 from .update import _store, reset_ledger, smoothed_start, viscosity
+from . import GEO_ALPHA, GEO_H
 
 
 @njit(cache=True)
 def velocity_update(f, f_new, n, d, nodes, geo, ints, dt, smooth, theta, bc):
     """U1 = Us - dt * (sum w slot), the slots holding -a (nodes.node_force); f_new gets U1, V1 and the
     heat-corrected es in its U, V, E rows; d[..., D_U1 / D_V1] collect sum w M U* (see the module)."""
-    h, alpha = geo[2], geo[5]
+    h, alpha = geo[GEO_H], geo[GEO_ALPHA]
     refl = reflecting(bc)
     d[:, :, D_U1] = 0.0
     d[:, :, D_V1] = 0.0
@@ -150,7 +151,7 @@ def node_divergence(nodes, cls, inv_h, d, r_node0, h, alpha):
 def compatible_update(f, f_new, mat, e_min, n, pres, sound, d, geo, ints, dt, B, B2, bc, dest, ledger):
     """divV = sum w (D U*), rho1 = rho / (1 + divV dt), e1 = es - (p + q)/rho divV dt, q1, and the move
     z1 = z + U1 dt with U1, es from velocity_update (in f_new).  Returns as grid_to_particle_update."""
-    h, alpha = geo[2], geo[5]
+    h, alpha = geo[GEO_H], geo[GEO_ALPHA]
     reset_ledger(ledger)
     nbad = 0
     first_bad = -1

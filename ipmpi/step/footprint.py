@@ -15,6 +15,7 @@ import math
 from numba import njit
 
 from ..deck import BC_OUTFLOW
+from . import GEO_H, GEO_R0, GEO_RHI, GEO_Z0, GEO_ZHI, INT_NR, INT_NZ, INT_OR, INT_OZ, SIDE_RHI, SIDE_RLO, SIDE_ZHI, SIDE_ZLO
 
 A_MAX = 3.0        # footprint side cap in cells: keeps every sub-point within the ghost layer
 NV_MAX = 3
@@ -54,7 +55,7 @@ def acting_density(M, rho, r, alpha, side):
 @njit(cache=True, inline="always")
 def reflecting(bc):
     """Which of the four grid boundaries [z_lo, z_hi, r_lo, r_hi] reflect (wall, axis), not outflow."""
-    return bc[0] != BC_OUTFLOW, bc[1] != BC_OUTFLOW, bc[2] != BC_OUTFLOW, bc[3] != BC_OUTFLOW
+    return bc[SIDE_ZLO] != BC_OUTFLOW, bc[SIDE_ZHI] != BC_OUTFLOW, bc[SIDE_RLO] != BC_OUTFLOW, bc[SIDE_RHI] != BC_OUTFLOW
 
 
 @njit(cache=True, inline="always")
@@ -104,11 +105,11 @@ def sub_cell(z, r, sp, nv, side, geo, ints, refl):
     (fz, fr) its fractions in the cell, (sgz, sgr) the mirror signs of the normal components (see mirror)
     and its r.  Every transfer kernel walks a particle's sub-points with this (scalars only: a scratch
     array of them made particle_to_grid twice as slow)."""
-    z0, r0, inv_h = geo[0], geo[1], 1.0 / geo[2]
+    z0, r0, inv_h = geo[GEO_Z0], geo[GEO_R0], 1.0 / geo[GEO_H]
     sz = sp // nv
     sr = sp - sz * nv
-    zs, sgz = sub_point(z, sz, nv, side, z0, geo[3], refl[0], refl[1])
-    i, fz = locate(zs, z0, inv_h, ints[0])
-    rs, sgr = sub_point(r, sr, nv, side, r0, geo[4], refl[2], refl[3])
-    j, fr = locate(rs, r0, inv_h, ints[1])
-    return i - ints[2], j - ints[3], fz, fr, sgz, sgr, rs
+    zs, sgz = sub_point(z, sz, nv, side, z0, geo[GEO_ZHI], refl[SIDE_ZLO], refl[SIDE_ZHI])
+    i, fz = locate(zs, z0, inv_h, ints[INT_NZ])
+    rs, sgr = sub_point(r, sr, nv, side, r0, geo[GEO_RHI], refl[SIDE_RLO], refl[SIDE_RHI])
+    j, fr = locate(rs, r0, inv_h, ints[INT_NR])
+    return i - ints[INT_OZ], j - ints[INT_OR], fz, fr, sgz, sgr, rs

@@ -5,7 +5,8 @@ from numba import njit
 
 from ..deck import BC_OUTFLOW
 from . import (A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WPV, A_WVOL, CONTACT, D_DPTDR, D_DPTDZ, D_DUDZ,
-               D_DVDR, D_U1, D_V1, FREE, G, INTERIOR, N_K, N_M, N_MASK, N_PT, N_PV, N_RHO, N_U, N_V, VACUUM)
+               D_DVDR, D_U1, D_V1, FREE, G, INTERIOR, N_K, N_M, N_MASK, N_PT, N_PV, N_RHO, N_U, N_V, SIDE_RHI,
+               SIDE_RLO, SIDE_ZHI, SIDE_ZLO, VACUUM)
 
 
 @njit(cache=True)
@@ -263,7 +264,7 @@ def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
     bnd: local index of the [z_lo, z_hi, r_lo, r_hi] physical boundary nodes, -1 where the rank has none.
     """
     nz, nr = cls.shape
-    bz_lo, bz_hi, br_lo, br_hi = bnd[0], bnd[1], bnd[2], bnd[3]
+    bz_lo, bz_hi, br_lo, br_hi = bnd[SIDE_ZLO], bnd[SIDE_ZHI], bnd[SIDE_RLO], bnd[SIDE_RHI]
     # one pass, rows in memory order (the lines-per-axis form was 8x slower: strided along z)
     for i in range(nz):
         for j in range(nr):

@@ -16,6 +16,7 @@ from numba import njit
 
 from ..fields import COPY, F_M, F_R, F_RHO, F_Z, HALVE, I_ID, SHARE
 from .footprint import mirror, reflecting
+from . import GEO_ALPHA, GEO_H, GEO_R0, GEO_RHI, GEO_Z0, GEO_ZHI
 
 GEN_SHIFT = 56
 GEN_MASK = np.int64(0xF) << GEN_SHIFT
@@ -37,10 +38,10 @@ def _area_to_split(f, iv, k, alpha, limit, max_gen):
 
 @njit(cache=True)
 def count_splits(f, iv, n, geo, split_area, max_gen):
-    limit = split_area * geo[2] * geo[2]
+    limit = split_area * geo[GEO_H] * geo[GEO_H]
     c = 0
     for k in range(n):
-        if _area_to_split(f, iv, k, geo[5], limit, max_gen) > 0.0:
+        if _area_to_split(f, iv, k, geo[GEO_ALPHA], limit, max_gen) > 0.0:
             c += 1
     return c
 
@@ -53,7 +54,7 @@ def split_particles(f, iv, n, geo, split_area, max_gen, bc, rule, parity_z, pari
     placed here.  Int rows are copied, and the id is new.  A child placed beyond a wall or the axis
     is mirrored back, and the rows of odd parity across that line (the normal velocity) reversed, as
     the mirror image of the parent's child would be (bc: the four boundary kinds)."""
-    z0, r0, h, zhi, rhi, alpha = geo[0], geo[1], geo[2], geo[3], geo[4], geo[5]
+    z0, r0, h, zhi, rhi, alpha = geo[GEO_Z0], geo[GEO_R0], geo[GEO_H], geo[GEO_ZHI], geo[GEO_RHI], geo[GEO_ALPHA]
     limit = split_area * h * h
     rz_lo, rz_hi, rr_lo, rr_hi = reflecting(bc)
     nf = f.shape[0]

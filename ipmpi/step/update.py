@@ -10,6 +10,7 @@ from ..deck import BC_OUTFLOW
 from ..fields import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
 from . import D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_V1, N_K, N_U, N_V
 from .footprint import acting_density, footprint, reflecting, sub_cell
+from . import GEO_ALPHA, GEO_H, GEO_R0, GEO_RHI, GEO_Z0, GEO_ZHI, SIDE_RHI, SIDE_RLO, SIDE_ZHI, SIDE_ZLO
 
 # ledger slots filled by the update: N_SUM sums (the caller takes global sums), then two minima
 L_MASS, L_MZ, L_MR, L_IE, L_KE, L_OUT_MASS, L_OUT_MZ, L_OUT_MR, L_OUT_IE, L_OUT_KE = range(10)
@@ -43,8 +44,8 @@ def _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, emin, geo, bc, dest, ledge
     """Walls and outflow (particles), the new state into f_new, the ledger sums.
     Returns (is the new state bad: rho <= 0, e below the material's emin, or not finite;
     1 if the particle left by an outflow else 0)."""
-    z1, U1, gone_z = _wall(z1, U1, geo[0], geo[3], bc[0], bc[1])
-    r1, V1, gone_r = _wall(r1, V1, geo[1], geo[4], bc[2], bc[3])
+    z1, U1, gone_z = _wall(z1, U1, geo[GEO_Z0], geo[GEO_ZHI], bc[SIDE_ZLO], bc[SIDE_ZHI])
+    r1, V1, gone_r = _wall(r1, V1, geo[GEO_R0], geo[GEO_RHI], bc[SIDE_RLO], bc[SIDE_RHI])
     f_new[F_Z, k] = z1
     f_new[F_R, k] = r1
     f_new[F_U, k] = U1
@@ -138,7 +139,7 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
       dpt/dr, Ut or Vt) with reversed sign, as its mirror image would (footprint.mirror).
     Returns (number of bad new states, index of the first, particles that left).
     """
-    h, alpha = geo[2], geo[5]
+    h, alpha = geo[GEO_H], geo[GEO_ALPHA]
     reset_ledger(ledger)
     nbad = 0
     first_bad = -1
