@@ -23,7 +23,8 @@ runs a fixed number of steps on 1 and 2 ranks.  Reported:
   = bytes of particle and grid data in one snapshot / seconds per snapshot.
   A snapshot's time includes the grid stage that computes its node fields and
   the XDMF rewrite, so the bandwidth is an effective, end-to-end figure.
-Timings inform; no test depends on them.
+Each run's rate, snapshot seconds and time reached are its end-of-run figures, read from its output file
+(ipmpi.diagnostics.timings.run_figures).  Timings inform; no test depends on them.
 """
 import argparse
 import json
@@ -37,11 +38,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+from ipmpi.diagnostics.timings import run_figures  # noqa: E402
 from ipmpi.launch import command, mpi_env  # noqa: E402
 
 ENV = mpi_env()
-RATE = re.compile(r"\(([0-9.e+]+) particle-steps/s per rank in the steps, ([0-9.]+) s writing")
-T_REACHED = re.compile(r"steps to t = (\S+) in")
 
 
 def deck_args(n_particles, steps, out, force="seed"):
@@ -67,11 +67,12 @@ def run(args, ranks, env=ENV):
     wall = time.time() - t0
     if proc.returncode != 0:
         sys.exit(f"benchmark run failed: {' '.join(cmd)}\n{proc.stderr[-2000:]}")
-    m = RATE.search(proc.stderr)
     rss = int(re.search(r"RSS_KIB (\d+)", proc.stderr).group(1))
-    t = T_REACHED.search(proc.stderr)
-    return {"rate_per_rank": float(m.group(1)), "io_seconds": float(m.group(2)), "wall": wall, "rss_kib": rss,
-            "t_reached": float(t.group(1)) if t else None}
+    figures = run_figures(args[args.index("--out") + 1])
+    if figures is None:
+        sys.exit(f"benchmark run did not record its end-of-run figures: {' '.join(cmd)}\n{proc.stderr[-2000:]}")
+    return {"rate_per_rank": figures["rate_per_rank"], "io_seconds": figures["io_seconds"], "wall": wall,
+            "rss_kib": rss, "t_reached": figures["t_reached"]}
 
 
 def snapshot_io(path):

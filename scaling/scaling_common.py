@@ -15,7 +15,8 @@ reduced to one table row:
 - per-stage mean seconds per step, for the stacked breakdown,
 - halo and migration bytes per rank per step (mean over steps of the mean and
   of the max over ranks), particles max / mean (load imbalance),
-- the loop time per step the run itself reports on standard error.
+- the loop time per step the run itself reports (its end-of-run figures, stored in the output
+  file: ``ipmpi.diagnostics.timings.run_figures``).
 
 Runs with more ranks than the machine has cores are marked "oversubscribed"
 in the tables and plots: their times measure time-sharing, not scaling.
@@ -27,7 +28,6 @@ import json
 import math
 import os
 import platform
-import re
 import shutil
 import sys
 import tempfile
@@ -38,11 +38,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+from ipmpi.diagnostics.timings import run_figures  # noqa: E402
 from ipmpi.launch import mpi_env, run as launch_run  # noqa: E402
 
 BOX = 1.2          # the Sedov scene's square, [0, 1.2]^2
-DONE = re.compile(r"ipmpi: (\w+): (\d+) steps to t = (\S+) in ([0-9.]+) s \(([0-9.e+-]+) particle-steps/s per rank "
-                  r"in the steps, ([0-9.]+) s writing")
 NOISE_NOTE = ("Timings are noisy: measured on a shared 2-core machine while other work was running; "
               "runs with more ranks than cores are oversubscribed (time-shared) and do not measure scaling.")
 BASE_COLUMNS = ["study", "ranks", "oversubscribed", "decomposition", "dims", "cells", "particles",
@@ -141,14 +140,11 @@ def measure(args, ranks, launcher, out, log, timeout, repeats=1):
     best = None
     for _ in range(repeats):
         load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-        stderr, wall = launch(args, ranks, launcher, log, timeout)
+        _, wall = launch(args, ranks, launcher, log, timeout)
         row = read_timings(out)
-        m = DONE.search(stderr)
-        if m:
-            n, loop, io = int(m.group(2)), float(m.group(4)), float(m.group(6))
-            row["loop_time_per_step_s"] = (loop - io) / max(n, 1)
-        else:
-            row["loop_time_per_step_s"] = float("nan")
+        figures = run_figures(out)     # None if the run did not end
+        row["loop_time_per_step_s"] = (figures["steps_seconds"] / max(figures["steps"], 1) if figures
+                                       else float("nan"))
         row["wall_s"] = wall
         row["load_before"] = load      # 1-minute load average of the machine just before the run
         if best is None or row["time_per_step_s"] < best["time_per_step_s"]:

@@ -14,6 +14,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "scaling"))
 import verify  # noqa: E402
+from verification.runs import finite_everywhere  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -160,7 +161,7 @@ def test_leblanc_with_splitting_breaks_down_cleanly(tmp_path, warm_cache):
     args = [locate(case.deck)] + [a for s in sets + ["numerics.split_area=2.0"] for a in ("--set", s)]
     proc, _ = run(args + ["--out", out, "--quiet"], 1)
     assert proc.returncode in (0, 3), proc.stderr[-2000:]
-    assert verify._finite_everywhere(out)
+    assert finite_everywhere(out)
     if proc.returncode == 3:
         assert "numerical breakdown" in proc.stderr and "final snapshot" in proc.stderr, proc.stderr[-2000:]
     else:
