@@ -50,6 +50,8 @@ def _parser():
     p.add_argument("--walltime", metavar="HH:MM:SS",
                    help="stop cleanly before this wall time: checkpoint, exit 0 (SIGTERM and SIGUSR1 do the same)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--force", action="store_true",
+                   help="run even when the memory estimate exceeds the memory available on this machine")
     return p
 
 
@@ -131,14 +133,18 @@ def main(argv=None):
                 if rank == 0:
                     print(describe_setup(setup, dims, comm.Get_size()))
                 return EXIT_OK
+            from .domain.decomposition import choose_dims
+            from .memory import refuse_if_too_big
+            dims = choose_dims(setup.deck.grid.decomposition, comm.Get_size(), setup.nz, setup.nr, setup.source)
+            warning = refuse_if_too_big(setup, dims, comm, force=args.force)   # exit 2 unless --force
+            if warning:
+                say(f"warning: {warning}")
             from .io.claim import OutputClaim
             claim = OutputClaim(comm, setup.output, key, deck_path=_deck_file(args.deck), restart=bool(args.restart))
             state = None
             if args.restart:
-                from .domain.decomposition import choose_dims
                 from .io.checkpoint import check_output_continues, read_state
                 check_output_continues(setup.output, setup)
-                dims = choose_dims(setup.deck.grid.decomposition, comm.Get_size(), setup.nz, setup.nr, setup.source)
                 state = read_state(args.restart, comm, setup, (comm.Get_size(), dims))
             from .io.snapshots import OutputFile
             from .simulation import Simulation

@@ -1,7 +1,9 @@
 """What `ipmpi DECK --check` prints: the resolved set-up, the fields, the decomposition and the memory estimate."""
+import numpy as np
 
 
-def describe_setup(setup, dims, size):
+def describe_setup(setup, dims, size, ranks_per_node=None):
+    """The --check report (rank 0 prints it).  ranks_per_node: the ranks on this machine (default: all)."""
     lines = [f"deck        {setup.source}" + (f"  ({setup.title})" if setup.title else ""),
              f"geometry    {'axisymmetric (mass and totals per radian)' if setup.axi else 'planar'}",
              f"grid        {setup.nz} x {setup.nr} cells of h = {setup.h:g} over "
@@ -28,13 +30,20 @@ def describe_setup(setup, dims, size):
                                    "only on --walltime, SIGTERM or SIGUSR1") +
                  "; load balance " + (f"when max/mean particles > {g.balance_factor:g} (checked every "
                                       f"{g.balance_every} steps)" if g.balance_every > 0 and size > 1 else "off"))
-    from .schemes import SCHEMES
-    from .step import G
-    scheme = SCHEMES[num.force]
-    nodes = (setup.nz // dims[0] + 1 + 2 * G) * (setup.nr // dims[1] + 1 + 2 * G)
-    # bytes: the particle arrays of the layout (fields.py; grown by 5% and 64 slots), the node arrays
-    # (accumulators, node values, materials mask, classes, the second mask)
-    per_rank = (total / size * 1.05 + 64) * setup.layout.bytes_per_particle() + nodes * (8 * (scheme.acc_slots + scheme.node_slots) + 9)
+    from . import memory
+    b = memory.breakdown(setup, dims)
+    est = b["particle_bytes"] + b["node_bytes"] + b["other_bytes"]       # memory.estimate, with its parts
+    top = int(np.argmax(est))
     lines.append("fields      " + ", ".join(setup.layout.names))
-    lines.append(f"ranks       {dims[0]} x {dims[1]} = {size}; memory about {per_rank / 2**20:.1f} MiB per rank")
+    lines.append(f"ranks       {dims[0]} x {dims[1]} = {size}; memory about {memory.size_text(est[top])} per rank "
+                 f"(the largest: {b['particles'][top]} particles {memory.size_text(b['particle_bytes'][top])}, nodes "
+                 f"{memory.size_text(b['node_bytes'][top])}, fixed {memory.size_text(b['other_bytes'][top])}), "
+                 f"{memory.size_text(est.sum())} in all")
+    here = ranks_per_node or size
+    free = memory.available()
+    if free is not None:
+        # the ranks on this machine (all of them unless told otherwise) hold about what this one holds now
+        msg = memory.too_big(setup, est, np.argsort(est)[::-1][:here], free, here * min(memory.resident(), memory.FIXED))
+        lines.append(f"memory      {memory.size_text(free)} available on this machine" +
+                     (f"\nwarning: {msg}" if msg else f", enough for the {here} rank{'s' if here > 1 else ''} on it"))
     return "\n".join(lines)

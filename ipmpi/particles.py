@@ -7,7 +7,8 @@ old one: a step that breaks down leaves the last good state intact.
 """
 import numpy as np
 
-from .deck import Radial
+from . import deck as deck_mod
+from .deck import Radial, cell_regions, count_cells, strips
 
 from .fields import CORE_FLOAT, F_E, F_M, F_R, F_RHO, F_U, F_V, F_Z, I_ID, I_MAT
 
@@ -75,19 +76,53 @@ def paint(setup, cells):
 
     Each rank paints only its own cells; ids depend on the global cell index
     and the position in the cell only, so they do not depend on the rank count.
+    The particles are in the order of their ids.  The cells are painted a strip
+    at a time (deck.strips, in the order of the ids) straight into the particle
+    arrays, so the set-up holds the particles and one strip's working arrays,
+    nothing of the size of the grid.
     """
-    cz0, cz1, cr0, cr1 = cells
+    cz0, cz1, cr0, cr1 = (int(c) for c in cells)
+    deck = setup.deck
+    ppc = np.array([reg.ppc[0] * reg.ppc[1] for reg in deck.regions], dtype=np.int64)
+    ppc_max = int(ppc.max())
+    won = count_cells(deck, setup.lo, setup.h, setup.nz, setup.nr, [cz0, cz1], [cr0, cr1])[0, 0]
+    n = int((won * ppc).sum())
+    P = Particles(setup.layout, int(n * 1.05) + 64)   # grows when migration or splitting needs it
+    at = 0
+    for block in strips((cz0, cz1, cr0, cr1), max(1, deck_mod.STRIP_CELLS // ppc_max)):
+        got = _paint_block(setup, block, ppc_max)
+        if got is None:
+            continue
+        z, r, U, V, rho, e, mass, ids, mat = got
+        s = slice(at, at + ids.size)
+        P.f[F_Z, s], P.f[F_R, s] = z, r
+        P.f[F_U, s], P.f[F_V, s] = U, V
+        P.f[F_RHO, s], P.f[F_E, s] = rho, e
+        P.f[F_M, s] = mass
+        P.ids[s], P.mat[s] = ids, mat
+        at += ids.size
+    assert at == n, (at, n)
+    if n:
+        P.n = n
+        for fld in setup.layout.fields:
+            if fld.init is not None:
+                setup.layout.get(P, fld.name, n)[:] = fld.init(P, n, setup)
+    return P
+
+
+def _paint_block(setup, block, ppc_max):
+    """The particles of a rectangle of cells, in the order of their ids: (z, r, U, V, rho, e, mass, ids, mat)
+    arrays, or None when no region paints it."""
     deck = setup.deck
     h, lo = setup.h, setup.lo
-    owner = setup.cell_owner[cz0:cz1, cr0:cr1]
-    ppc_max = max(reg.ppc[0] * reg.ppc[1] for reg in deck.regions)
+    owner = cell_regions(deck, lo, h, block)
     parts = []
     for k, reg in enumerate(deck.regions):
         ci, cj = np.nonzero(owner == k)
         if ci.size == 0:
             continue
-        ci = ci + cz0
-        cj = cj + cr0
+        ci = ci + block[0]
+        cj = cj + block[2]
         pz, pr = reg.ppc
         a, b = np.meshgrid(np.arange(pz), np.arange(pr), indexing="ij")
         a, b = a.ravel(), b.ravel()
@@ -108,18 +143,8 @@ def paint(setup, cells):
             V = np.full_like(z, reg.velocity[1])
         parts.append((z, r, U, V, np.full_like(z, reg.rho), np.full_like(z, setup.region_e[k]), mass, ids,
                       np.full(z.size, m, dtype=np.int32)))
-    n = sum(p[0].size for p in parts)
-    P = Particles(setup.layout, int(n * 1.05) + 64)   # grows when migration or splitting needs it
-    if n:
-        z, r, U, V, rho, e, mass, ids, mat = (np.concatenate(x) for x in zip(*parts))
-        order = np.argsort(ids, kind="stable")   # a fixed order helps reproducibility
-        P.f[F_Z, :n], P.f[F_R, :n] = z[order], r[order]
-        P.f[F_U, :n], P.f[F_V, :n] = U[order], V[order]
-        P.f[F_RHO, :n], P.f[F_E, :n] = rho[order], e[order]
-        P.f[F_M, :n] = mass[order]
-        P.ids[:n], P.mat[:n] = ids[order], mat[order]
-        P.n = n
-        for fld in setup.layout.fields:
-            if fld.init is not None:
-                setup.layout.get(P, fld.name, n)[:] = fld.init(P, n, setup)
-    return P
+    if not parts:
+        return None
+    out = [np.concatenate(x) for x in zip(*parts)]
+    order = np.argsort(out[7], kind="stable")   # by id: a fixed order helps reproducibility
+    return tuple(x[order] for x in out)

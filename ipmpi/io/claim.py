@@ -3,8 +3,9 @@
 Before a run writes anything, rank 0 checks the output path and takes a lock beside it,
 ``<output>.lock``, created with O_EXCL and holding the host, pid and start time; the lock lives as long as
 the run.  A second run naming the same output is refused (exit 2) while the lock's holder lives.  A lock
-left by a run that was killed is taken over when its host is this host and its pid is gone; on another
-host it must be removed by hand, and the message says so.
+left by a run that was killed is taken over when its host is this host and its pid is gone, or when it
+names a SLURM job that SLURM no longer runs (a job killed at its limit, resubmitted on another node);
+otherwise it must be removed by hand, and the message says so.
 
 Never overwritten: a file that is not an ipmpi output, a checkpoint, and the deck itself.
 """
@@ -31,6 +32,19 @@ def _alive(pid):
     except PermissionError:
         return True
     return True
+
+
+def _slurm_job_gone(job):
+    """True when SLURM answers that job `job` is not running (squeue lists nothing); False if unsure."""
+    import shutil
+    import subprocess
+    if not job or not shutil.which("squeue"):
+        return False
+    try:
+        r = subprocess.run(["squeue", "-h", "-j", job, "-o", "%T"], capture_output=True, text=True, timeout=20)
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return r.stdout.strip() == "" or "Invalid job id" in r.stderr
 
 
 def _check_path(output, key, deck_path, restart):
@@ -62,18 +76,21 @@ def _check_path(output, key, deck_path, restart):
 def _take_lock(output, key):
     """Rank 0: create the lock file, or raise DeckError naming its holder."""
     path = lock_path(output)
-    me = f"{socket.gethostname()} {os.getpid()} {time.strftime('%Y-%m-%dT%H:%M:%S')}\n"
+    job = os.environ.get("SLURM_JOB_ID", "")
+    me = f"{socket.gethostname()} {os.getpid()} {time.strftime('%Y-%m-%dT%H:%M:%S')} {job or '-'}\n"
     for attempt in range(2):
         try:
             fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
         except FileExistsError:
             try:
                 with open(path) as fh:
-                    host, pid, started = (fh.read().split() + ["?", "0", "?"])[:3]
+                    host, pid, started, holder_job = (fh.read().split() + ["?", "0", "?", "-"])[:4]
                 pid = int(pid)
             except (OSError, ValueError):
-                host, pid, started = "?", 0, "?"
-            if attempt == 0 and host == socket.gethostname() and not _alive(pid):
+                host, pid, started, holder_job = "?", 0, "?", "-"
+            stale = (host == socket.gethostname() and not _alive(pid)) or \
+                (holder_job not in ("-", job) and _slurm_job_gone(holder_job))
+            if attempt == 0 and stale:
                 try:
                     os.unlink(path)          # left by a run that was killed on this host
                 except FileNotFoundError:

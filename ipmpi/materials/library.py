@@ -30,8 +30,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from . import eos as E
 
-Pos = Annotated[float, Field(gt=0)]
-NonNeg = Annotated[float, Field(ge=0)]
+# The deck's number type: every float key of a deck (deck.py uses these too) is finite.  TOML has inf and
+# nan, and pydantic's float takes them; the explicit step breaks down on them at step 1, so they are refused
+# here, at set-up, with the key.  A range, where one is physical, is written on top of Finite.
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Pos = Annotated[Finite, Field(gt=0)]
+NonNeg = Annotated[Finite, Field(ge=0)]
+Gamma = Annotated[Finite, Field(gt=1)]       # a ratio of specific heats (or an effective one): > 1
 
 
 class _Part(BaseModel):
@@ -47,7 +52,7 @@ def _by_tag(tag, *models):
 # ---------------------------------------------------------------- equations of state
 class IdealGas(_Part):
     eos: Literal["ideal_gas"]
-    gamma: Annotated[float, Field(gt=1)]
+    gamma: Gamma
     CODE: ClassVar[int] = E.EOS_IDEAL_GAS
     PARAMS: ClassVar[tuple] = ("gamma",)
     E_MIN: ClassVar[float] = 0.0
@@ -55,7 +60,7 @@ class IdealGas(_Part):
 
 class StiffenedGas(_Part):
     eos: Literal["stiffened_gas"]
-    gamma: Annotated[float, Field(gt=1)]
+    gamma: Gamma
     p_inf: NonNeg
     CODE: ClassVar[int] = E.EOS_STIFFENED_GAS
     PARAMS: ClassVar[tuple] = ("gamma", "p_inf")
@@ -79,7 +84,7 @@ class Tillotson(_Part):
     a: NonNeg
     b: NonNeg
     A: NonNeg
-    B: float
+    B: Finite
     e0: Pos
     e_iv: NonNeg
     e_cv: Pos
@@ -93,8 +98,8 @@ class Tillotson(_Part):
 class JWL(_Part):
     eos: Literal["jwl"]
     rho0: Pos                 # the unreacted density (v = rho0 / rho)
-    A: float
-    B: float
+    A: Finite
+    B: Finite
     R1: Pos
     R2: Pos
     omega: Pos
@@ -233,8 +238,10 @@ def parse_material(name, raw, error):
                 error(f"{where}.{key}", f"required key is missing for this model (its keys: {', '.join(ks)})")
             error(f"{where}.{key}", f"{err['msg'][0].lower() + err['msg'][1:]} (got {err.get('input')!r})")
     spall = raw.get("spall")
-    if spall is not None and (not isinstance(spall, (int, float)) or isinstance(spall, bool) or spall <= 0):
-        error(f"{where}.spall", f"must be a positive number, the tension at which the material fails (got {spall!r})")
+    if spall is not None and (not isinstance(spall, (int, float)) or isinstance(spall, bool)
+                              or not math.isfinite(spall) or spall <= 0):
+        error(f"{where}.spall", f"must be a finite positive number, the tension at which the material fails "
+              f"(got {spall!r})")
     eos, strength, burn = built
     if isinstance(eos, Tillotson) and not eos.e_cv > eos.e_iv:
         error(f"{where}.e_cv", f"must be greater than e_iv (e_iv = {eos.e_iv}, e_cv = {eos.e_cv})")
