@@ -19,12 +19,19 @@ VACUUM, INTERIOR, CONTACT, FREE = 0, 1, 2, 3
 N_PT, N_U, N_V, N_K, N_RHO, N_MASK, N_PV, N_M = range(8)
 N_NODE = 6
 N_NODE_COMPATIBLE = 8
+# and, in the node arrays of runs with normals only (Simulation.normals: more than one material, or
+# numerics.normals; step/normals.py), after the compatible slots (unused by the seed scheme's runs):
+#   N_NZ, N_NR  the unit normal at free and contact nodes (0 elsewhere; seed section 4, METHOD.md 6)
+#   N_MMAT + m  the node mass sum w M of material m's particles, one slot per material of the deck
+N_NZ, N_NR, N_MMAT = 8, 9, 10
 # accumulator slots (particle -> grid sums), reused for the node derivatives
 # (A_WPV, the pressure-volume sum, is in the compatible scheme's arrays only: N_ACC_COMPATIBLE slots)
 A_W, A_WPT, A_WM, A_WMU, A_WMV, A_WMK, A_WVOL, A_WPV = range(8)
 D_DPTDZ, D_DPTDR, D_DUDZ, D_DVDR, D_V1, D_U1, D_HOOP = range(7)
 N_ACC = 7
 N_ACC_COMPATIBLE = 8
+# runs with normals add one accumulator per material of the deck after the scheme's acc_slots: the
+# per-material mass sums sum w M (normals.deposit_material_mass), added over rank cuts by reverse_exchange
 
 
 # the kernels' small argument arrays (Simulation builds them):
