@@ -96,6 +96,7 @@ class Numerics(_Table):
     theta: Annotated[float, Field(ge=0.5, le=1)] = 1.0   # compatible force: divV of U + theta dt a
     split_area: NonNeg = 0.0                  # split a particle grown past this many cells (0: never)
     split_generations: Annotated[int, Field(ge=0, le=15)] = 4   # at most this many splits of one particle
+    normals: bool = False                     # normals at free nodes in a one-material deck too (step/normals.py)
 
 
 class Radial(_Table):

@@ -12,7 +12,7 @@ from .faults import injected
 from .fields import F_E, F_R, F_RHO, F_Z
 from .particles import Particles, paint
 from .schemes import SCHEMES
-from .step import G
+from .step import G, N_MMAT
 from .step.split import count_splits, split_particles
 from .step.update import (L_IE, L_KE, L_MASS, L_MIN_RHO, L_MR, L_MZ, L_OUT_IE, L_OUT_KE, L_OUT_MASS,
                           L_OUT_MR, L_OUT_MZ, N_LEDGER, N_SUM)
@@ -37,6 +37,9 @@ class Simulation:
             if not state.same_layout:
                 redistribute(dom, P, setup)   # another rank count or decomposition: by position
         self.scheme = SCHEMES[setup.deck.numerics.force]()
+        # normals at free and contact nodes (step/normals.py): decided here, once; a one-material run without
+        # numerics.normals has neither their arrays nor their kernels
+        self.normals = len(setup.material_names) > 1 or setup.deck.numerics.normals
         self._allocate_grid()
         self.dest = np.zeros(self.P.capacity, dtype=np.int8)
         self.ledger = Ledger()
@@ -72,10 +75,15 @@ class Simulation:
 
     def _allocate_grid(self):
         """Node arrays of this rank's frame (again after the cuts move)."""
-        dom = self.dom
-        self.acc = np.zeros(dom.shape + (self.scheme.acc_slots,))     # particle->grid sums, then node derivatives
+        dom, sch = self.dom, self.scheme
+        # with normals: one accumulator per material after the scheme's (a_mat on), and the node slots
+        # N_NZ, N_NR, N_MMAT + m (step/__init__.py)
+        n_mat = len(self.setup.material_names) if self.normals else 0
+        self.a_mat = sch.acc_slots
+        self.acc = np.zeros(dom.shape + (sch.acc_slots + n_mat,))     # particle->grid sums, then node derivatives
         self.mask = np.zeros(dom.shape, dtype=np.int32)
-        self.nodes = np.zeros(dom.shape + (self.scheme.node_slots,))
+        self.nodes = np.zeros(dom.shape + ((N_MMAT + n_mat) if self.normals else sch.node_slots,))
+        self.raw_normals = np.zeros(dom.shape + (2,)) if self.normals else None   # normals before averaging
         self.cls = np.zeros(dom.shape, dtype=np.int8)
         self.no_mask = np.zeros(dom.shape, dtype=np.int32)    # the second deposit (compatible form) has no materials
         # [nz, nr, oz, or_]: the global node index of local node 0

@@ -17,7 +17,7 @@ from mpi4py import MPI
 from .. import __version__
 from ..domain.agree import Watch, collectively
 from ..faults import injected as _fault
-from ..step import N_PT, N_U, N_V
+from ..step import N_NR, N_NZ, N_PT, N_U, N_V
 
 EXIT_IO = 4
 
@@ -146,6 +146,11 @@ class OutputFile:
                 ds = grid.create_dataset(name, shape=shape, dtype=dtype)
                 _raw(watch, ds, (slice(gz, gz + (z1 - z0)), slice(gr, gr + (r1 - r0))),
                     np.ascontiguousarray(data[z0:z1, r0:r1]))
+            if nodes.shape[-1] > N_NR:     # the normals, only in the node arrays of runs that compute them
+                for name, slot in (("normal_z", N_NZ), ("normal_r", N_NR)):
+                    ds = grid.create_dataset(name, shape=shape, dtype=np.float64)
+                    _raw(watch, ds, (slice(gz, gz + (z1 - z0)), slice(gr, gr + (r1 - r0))),
+                         np.ascontiguousarray(nodes[z0:z1, r0:r1, slot]))
             if _fault("snapshot-meta", self.count, dom.rank):
                 raise OSError(5, "injected I/O error in a collective call (IPMPI_FAULT_RAISE)")
             if _fault("snapshot", self.count, dom.rank):
@@ -224,7 +229,7 @@ def snapshot_bytes(layout, total, setup, ledger, timings):
     ledger and timings rewritten beside the old ones (HDF5 does not give freed space back), metadata."""
     from ..diagnostics.timings import ROW
     particles = total * (len(layout.snapshot_fields()) + 1) * 8
-    grid = (setup.nz + 1) * (setup.nr + 1) * (3 * 8 + 1)
+    grid = (setup.nz + 1) * (setup.nr + 1) * (5 * 8 + 1)     # p, u, v, node_class and the normals if any
     rows = len(ledger.rows) + 1
     steps = timings.h_count if timings is not None else 0
     return int(1.1 * (particles + grid + 2 * rows * 16 * 8 + 2 * steps * 2 * ROW * 8) + 256 * 1024)
