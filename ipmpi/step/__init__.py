@@ -6,6 +6,7 @@ beyond the owned ones, enough for the classification and the stencils of
 every node the rank's particles touch.
 """
 G = 5  # ghost width: footprint reach (2) + classes (1) + stencil (1) + compatible force (1); 3 let a 3-rank Noh run drift by 1e-6
+# (the normals of step/normals.py reach 3 nodes, classes + raw normal + average: right to G - 3 = 2 ghost nodes)
 # (numba freezes G into the cached kernels of nodes.py: after changing G, delete ipmpi/**/__pycache__/*.nb?)
 
 # node classes (seed Fig. 3.3)
