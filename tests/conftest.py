@@ -20,6 +20,27 @@ def run_ipmpi(args, ranks=1, cwd=None, timeout=900, check=None):
     return proc
 
 
+def start_ipmpi(args, ranks=1):
+    """Start `ipmpi args` on `ranks` ranks in the background (Popen; stderr and stdout piped, text)."""
+    env = dict(os.environ, **MPI_ENV)
+    return subprocess.Popen(command(args, ranks), env=env, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+
+def wait_for_steps(proc, timeout=120):
+    """Read a started run's progress lines until it is stepping; returns the lines read."""
+    import time
+    t0 = time.time()
+    lines = []
+    while time.time() - t0 < timeout:
+        line = proc.stderr.readline()
+        if not line:
+            break
+        lines.append(line)
+        if line.startswith("step"):
+            return lines
+    raise AssertionError("the run never started stepping:\n" + "".join(lines))
+
+
 @pytest.fixture(scope="session")
 def warm_cache(tmp_path_factory):
     """Compile the kernels once, before tests start several ranks at once (an output of this session's

@@ -13,7 +13,7 @@ from pathlib import Path
 import h5py
 import pytest
 
-from conftest import run_ipmpi
+from conftest import run_ipmpi, start_ipmpi, wait_for_steps
 from ipmpi.launch import MPI_ENV, command
 
 END_S = 30
@@ -119,29 +119,11 @@ def _ranks_of(proc, n):
     raise AssertionError(f"did not find {n} ranks")
 
 
-def _start(args, ranks):
-    env = dict(os.environ, **MPI_ENV)
-    return subprocess.Popen(command(args, ranks), env=env, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-
-
-def _wait_for_steps(proc, timeout=120):
-    t0 = time.time()
-    lines = []
-    while time.time() - t0 < timeout:
-        line = proc.stderr.readline()
-        if not line:
-            break
-        lines.append(line)
-        if line.startswith("step"):
-            return lines
-    raise AssertionError("the run never started stepping:\n" + "".join(lines))
-
-
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 0)])
 def test_a_signal_to_one_rank_stops_every_rank_with_a_checkpoint(tmp_path, warm_cache, sig, code):
     out = tmp_path / "s.h5"
-    proc = _start(["sedov_cylindrical", "--set", "run.progress_every=0", "--out", out], 2)
-    lines = _wait_for_steps(proc)
+    proc = start_ipmpi(["sedov_cylindrical", "--set", "run.progress_every=0", "--out", out], 2)
+    lines = wait_for_steps(proc)
     os.kill(_ranks_of(proc, 2)[1], sig)
     try:
         _, rest = proc.communicate(timeout=END_S)
@@ -156,8 +138,8 @@ def test_a_signal_to_one_rank_stops_every_rank_with_a_checkpoint(tmp_path, warm_
 # ---------------------------------------------------------------- an output belongs to one run
 def test_a_second_run_on_the_same_output_is_refused(tmp_path, warm_cache):
     out = tmp_path / "one.h5"
-    first = _start(["sod", "--set", "grid.h=0.0005", "--set", "run.progress_every=0", "--out", out], 1)
-    _wait_for_steps(first)
+    first = start_ipmpi(["sod", "--set", "grid.h=0.0005", "--set", "run.progress_every=0", "--out", out], 1)
+    wait_for_steps(first)
     second = run_ipmpi(["sedov_cylindrical", "--quiet", "--out", out], timeout=60)
     assert second.returncode == 2, second.stderr
     _one_message(second.stderr)

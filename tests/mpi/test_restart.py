@@ -2,13 +2,12 @@
 import os
 import signal
 import subprocess
-import time
 
 import h5py
 import numpy as np
 import pytest
 
-from conftest import MPI_ENV, run_ipmpi
+from conftest import MPI_ENV, run_ipmpi, start_ipmpi, wait_for_steps
 from ipmpi.diagnostics.compare import read_ledger, read_snapshot
 from ipmpi.launch import command
 
@@ -98,25 +97,6 @@ def test_killed_mid_snapshot_restarts_from_the_last_complete_state(tmp_path, war
         assert all(f["snapshots"][k].attrs["complete"] for k in f["snapshots"])
 
 
-def _start(args, ranks):
-    env = dict(os.environ, **MPI_ENV)
-    return subprocess.Popen(command(args, ranks), env=env, stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-
-
-def _wait_for_steps(proc, timeout=120):
-    """Read progress lines until the run is stepping."""
-    t0 = time.time()
-    lines = []
-    while time.time() - t0 < timeout:
-        line = proc.stderr.readline()
-        if not line:
-            break
-        lines.append(line)
-        if line.startswith("step"):
-            return lines
-    raise AssertionError("the run never started stepping:\n" + "".join(lines))
-
-
 def _checkpoint_of(stderr):
     import re
     m = re.search(r"checkpoint (\S+\.chk\d+\.h5); resume with: (.*)", stderr)
@@ -133,10 +113,10 @@ def test_clean_stop_writes_a_checkpoint_and_resume_finishes_the_run(tmp_path, wa
     run_ipmpi(base + ["--quiet", "--out", full], ranks=2, check=0)
     lines = []
     if how == "--walltime":
-        proc = _start(base + ["--out", out, "--walltime", "00:00:01"], 2)
+        proc = start_ipmpi(base + ["--out", out, "--walltime", "00:00:01"], 2)
     else:
-        proc = _start(base + ["--out", out], 2)
-        lines = _wait_for_steps(proc)
+        proc = start_ipmpi(base + ["--out", out], 2)
+        lines = wait_for_steps(proc)
         if how.startswith("SIGTERM"):
             kids = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True, text=True).stdout.split()
             ranks = [k for k in kids if "ipmpi" in open(f"/proc/{k}/cmdline").read()]
