@@ -51,7 +51,7 @@ def write_checkpoint(sim, out_count, keep):
     rank (disk full, an I/O error) is a Failure (exit 4) on all, and the .part file is removed."""
     from ..domain.agree import Watch
     from ..faults import injected as _fault
-    from .snapshots import EXIT_IO, check_space
+    from .snapshots import EXIT_IO, check_space, write_file
     dom, setup, P = sim.dom, sim.setup, sim.P
     comm = dom.world
     counts = np.array(comm.allgather(P.n), dtype=np.int64)
@@ -70,19 +70,9 @@ def write_checkpoint(sim, out_count, keep):
         except OSError as exc:
             watch.keep(exc)
     ok = comm.allreduce(int(watch.error is None), op=MPI.MIN)
-    f = None
-    try:
-        if ok:
-            f = h5py.File(part, "w", driver="mpio", comm=comm)
-            _write_checkpoint_body(f, sim, watch, counts, off, total, n, out_count)
-    except Exception as exc:     # noqa: BLE001
-        watch.arm(exc)
-    finally:
-        if f is not None:
-            try:
-                f.close()
-            except Exception as exc:   # noqa: BLE001
-                watch.arm(exc)
+    if ok:
+        write_file(part, "w", comm, lambda f, w: _write_checkpoint_body(f, sim, w, counts, off, total, n, out_count),
+                   watch)
     if _fault("checkpoint", sim.step_count, dom.rank):
         watch.keep(OSError(5, "injected I/O error (IPMPI_FAULT_RAISE)"))
     try:

@@ -81,9 +81,6 @@ class OutputFile:
         self._write("the restarted run's start", body)
         self.count = count
 
-    def _open(self, mode):
-        return h5py.File(self.path, mode, driver="mpio", comm=self.dom.world)
-
     def collective(self, fn, what):
         """fn() on every rank; a failure on any is a Failure (exit 4) on all (domain/agree.py)."""
         return collectively(self.dom.world, fn, EXIT_IO, f"writing {what} of {self.path}")
@@ -93,18 +90,7 @@ class OutputFile:
         body defers the errors of its independent writes (watch.keep) and goes on with the collective
         calls, so that no rank waits alone; an error out of a collective call arms the last resort."""
         watch = Watch(self.dom.world, EXIT_IO, f"writing {what} of {self.path}")
-        f = None
-        try:
-            f = self._open(mode)
-            body(f, watch)
-        except Exception as exc:         # noqa: BLE001
-            watch.arm(exc)
-        finally:
-            if f is not None:
-                try:
-                    f.close()
-                except Exception as exc:  # noqa: BLE001
-                    watch.arm(exc)
+        write_file(self.path, mode, self.dom.world, body, watch)
         watch.agree()
 
     def write_snapshot(self, time, step, P, p, nodes, cls, ledger, timings=None):
@@ -222,6 +208,23 @@ class OutputFile:
                 for k, v in figures.items():
                     f["timings"].attrs[k] = v
         self._write("the run's status", body)
+
+
+def write_file(path, mode, comm, body, watch):
+    """Open `path` collectively (MPI-IO), run body(f, watch), close it; every error goes into `watch`
+    (an error out of the collective calls arms its last resort), for the caller's watch.agree()."""
+    f = None
+    try:
+        f = h5py.File(path, mode, driver="mpio", comm=comm)
+        body(f, watch)
+    except Exception as exc:         # noqa: BLE001
+        watch.arm(exc)
+    finally:
+        if f is not None:
+            try:
+                f.close()
+            except Exception as exc:  # noqa: BLE001
+                watch.arm(exc)
 
 
 def snapshot_bytes(layout, total, setup, ledger, timings):

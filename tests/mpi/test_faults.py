@@ -138,7 +138,8 @@ def test_a_signal_to_one_rank_stops_every_rank_with_a_checkpoint(tmp_path, warm_
 # ---------------------------------------------------------------- an output belongs to one run
 def test_a_second_run_on_the_same_output_is_refused(tmp_path, warm_cache):
     out = tmp_path / "one.h5"
-    first = start_ipmpi(["sod", "--set", "grid.h=0.0005", "--set", "run.progress_every=0", "--out", out], 1)
+    first = start_ipmpi(["sod", "--set", "grid.h=0.0005", "--set", "run.t_end=0.1", "--set", "run.progress_every=0",
+                         "--out", out], 1)
     wait_for_steps(first)
     second = run_ipmpi(["sedov_cylindrical", "--quiet", "--out", out], timeout=60)
     assert second.returncode == 2, second.stderr
