@@ -21,7 +21,7 @@ import sys  # noqa: E402
 import time  # noqa: E402
 import traceback  # noqa: E402
 
-from .runloop import EXIT_OK, EXIT_USAGE  # noqa: E402
+from .domain.agree import EXIT_INTERNAL, EXIT_OK, EXIT_USAGE  # noqa: E402
 
 
 class UsageError(Exception):
@@ -111,7 +111,8 @@ def main(argv=None):
             print(msg, file=sys.stderr, flush=True)
 
     from .domain.agree import Failure, describe
-    from .runloop import EXIT_INTERRUPTED, TimeLoop, install_stop_handlers
+    from .domain.agree import EXIT_INTERRUPTED
+    from .runloop import TimeLoop, install_stop_handlers
     t_start = time.time()
     stop = _Early()
     install_stop_handlers(stop)       # a signal during the set-up stops the run at its first step
@@ -140,7 +141,7 @@ def main(argv=None):
             if warning:
                 say(f"warning: {warning}")
             from .io.claim import OutputClaim
-            claim = OutputClaim(comm, setup.output, key, deck_path=_deck_file(args.deck), restart=bool(args.restart))
+            claim = OutputClaim(comm, setup.output, key, deck_path=_deck_file(args.deck))
             state = None
             if args.restart:
                 from .io.checkpoint import check_output_continues, read_state
@@ -177,7 +178,7 @@ def main(argv=None):
     except KeyboardInterrupt:
         return _fail(comm, EXIT_INTERRUPTED, f"ipmpi: rank {rank}: interrupted (SIGINT twice) during {step}")
     except BaseException as exc:      # noqa: BLE001 -- a bug or a resource failure on this rank: end every rank
-        return _fail(comm, 1, f"ipmpi: rank {rank} failed during {step}: {describe(exc)}\n"
+        return _fail(comm, EXIT_INTERNAL, f"ipmpi: rank {rank} failed during {step}: {describe(exc)}\n"
                               f"{traceback.format_exc()}(an internal error: please report it with this message)")
     finally:
         if claim is not None:

@@ -4,7 +4,7 @@ end-of-run figures.  `Simulation` takes one step; this module decides when to wr
 import signal
 import time
 
-EXIT_OK, EXIT_USAGE, EXIT_BREAKDOWN, EXIT_IO, EXIT_INTERRUPTED = 0, 2, 3, 4, 130
+from .domain.agree import EXIT_BREAKDOWN, EXIT_INTERRUPTED, EXIT_OK
 STOP_WALLTIME = 1000
 STOP_SIGNALS = {signal.SIGTERM: "SIGTERM", signal.SIGUSR1: "SIGUSR1", signal.SIGINT: "SIGINT"}
 

@@ -15,7 +15,8 @@ and declares what it needs of the arrays: ``acc_slots`` and ``node_slots`` (step
 ``written``, how many leading float rows its update writes (``Particles.commit`` carries the others).
 A run with normals (``Simulation.normals``: more than one material, or numerics.normals) adds the
 per-material node masses and the normals at free and contact nodes to the deposit (step/normals.py), in
-either scheme; the flag is decided at set-up and the kernels of other runs never see it.
+either scheme, where ``Simulation.normals_now`` asks for them (for now: the grid stage of a snapshot, since
+no stage of the step reads them yet); the kernels of other runs never see it.
 """
 from .diagnostics.timings import C_HALO_B, S_HALO, S_NODES, S_P2G, S_UPDATE
 from .domain.halo import forward_exchange, reverse_exchange
@@ -46,19 +47,19 @@ class Scheme:
         smax, nbad = particle_to_grid(P.f, P.mat, P.n, s.eos_kind, s.eos_par, s.e_min, sim.geo, sim.ints, sim.bc,
                                       sim.acc, sim.mask, P.p, P.c, self.compatible)
         T.lap(S_P2G)
-        if sim.normals:          # the per-material node masses of the contact normals (step/normals.py)
+        if sim.normals_now:      # the per-material node masses of the contact normals (step/normals.py)
             deposit_material_mass(P.f, P.mat, P.n, sim.geo, sim.ints, sim.bc, sim.acc, sim.a_mat)
             T.lap(S_P2G)
         T.bytes(C_HALO_B, reverse_exchange(dom, sim.acc, sim.mask))
         T.lap(S_HALO)
         node_values(sim.acc, sim.mask, sim.nodes, self.compatible)
-        if sim.normals:
+        if sim.normals_now:
             material_node_mass(sim.acc, sim.nodes, sim.a_mat)
         T.lap(S_NODES)
         T.bytes(C_HALO_B, forward_exchange(dom, sim.nodes, sim.bc))
         T.lap(S_HALO)
         classify_nodes(sim.nodes, sim.cls)
-        if sim.normals:          # seed section 4: normals at free and contact nodes
+        if sim.normals_now:      # seed section 4: normals at free and contact nodes
             node_normals(sim.nodes, sim.cls, sim.raw_normals)
         return smax, nbad
 

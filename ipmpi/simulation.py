@@ -40,6 +40,9 @@ class Simulation:
         # normals at free and contact nodes (step/normals.py): decided here, once; a one-material run without
         # numerics.normals has neither their arrays nor their kernels
         self.normals = len(setup.material_names) > 1 or setup.deck.numerics.normals
+        # no stage of the step reads the normals yet (the contacts of issue 11 will): until one does, they are
+        # computed only in the grid stage of a snapshot, not in every step
+        self.normals_now = False
         self._allocate_grid()
         self.dest = np.zeros(self.P.capacity, dtype=np.int8)
         self.ledger = Ledger()
@@ -102,7 +105,9 @@ class Simulation:
         """The grid stage for a snapshot (node fields, and P.p of this state), charged to no stage:
         the time loop counts it as I/O."""
         held = self.timings.now.copy()
+        self.normals_now = self.normals
         self.grid_stage()
+        self.normals_now = False
         self.timings.now[:] = held
 
     def time_step(self, smax, nbad, max_div, t_stop):

@@ -11,17 +11,18 @@ import os
 import sys
 import threading
 
-from mpi4py import MPI
-
+# the exit statuses (README "Exit status"): one place, for the command line and the agreed failures
+EXIT_OK, EXIT_INTERNAL, EXIT_USAGE, EXIT_BREAKDOWN, EXIT_IO, EXIT_INTERRUPTED = 0, 1, 2, 3, 4, 130
 GRACE = float(os.environ.get("IPMPI_AGREE_GRACE", "10"))
 
 
 class Failure(Exception):
-    """A failure every rank agreed on: `code` is the exit status, `message` the same text on every rank."""
+    """A failure every rank agreed on: `code` is the exit status, `message` the same text on every rank,
+    `text` the failing rank's own description of its error (without what/where)."""
 
-    def __init__(self, code, message):
+    def __init__(self, code, message, text=None):
         super().__init__(message)
-        self.code, self.message = code, message
+        self.code, self.message, self.text = code, message, message if text is None else text
 
 
 def describe(exc):
@@ -77,6 +78,7 @@ class Watch:
 def agree(comm, error, code, what, timer=None):
     """Collective: raise Failure(code) on every rank if `error` (an exception or a message) is set on any.
     `what` says what was being done ("writing snapshot 3")."""
+    from mpi4py import MPI       # here, so that the exit statuses above import without MPI (ipmpi plot)
     mine = 0 if error is None else 1
     if mine and timer is None and comm.Get_size() > 1:
         timer = last_resort(comm, error, code, what)
@@ -90,7 +92,7 @@ def agree(comm, error, code, what, timer=None):
             timer.cancel()
     rank = next(k for k, t in enumerate(texts) if t is not None)
     where = f" on rank {rank}" if comm.Get_size() > 1 else ""
-    raise Failure(code, f"{what} failed{where}: {texts[rank]}")
+    raise Failure(code, f"{what} failed{where}: {texts[rank]}", texts[rank])
 
 
 def collectively(comm, fn, code, what):

@@ -49,9 +49,9 @@ def list_checkpoints(output):
 def write_checkpoint(sim, out_count, keep):
     """Collective: write a checkpoint of the simulation's state; returns its path.  A failure on any
     rank (disk full, an I/O error) is a Failure (exit 4) on all, and the .part file is removed."""
-    from ..domain.agree import Watch
+    from ..domain.agree import EXIT_IO, Watch, collectively
     from ..faults import injected as _fault
-    from .snapshots import EXIT_IO, check_space, write_file
+    from .snapshots import check_space, write_file
     dom, setup, P = sim.dom, sim.setup, sim.P
     comm = dom.world
     counts = np.array(comm.allgather(P.n), dtype=np.int64)
@@ -63,16 +63,11 @@ def write_checkpoint(sim, out_count, keep):
     sim.timings.reduce()
     lay = P.layout
     need = int(1.1 * total * (lay.nf + lay.ni) * 8 + 2 * len(sim.ledger.rows) * 16 * 8 + 256 * 1024)
-    watch = Watch(comm, EXIT_IO, f"writing the checkpoint {path}")
-    if dom.rank == 0:
-        try:
-            check_space(part, need)
-        except OSError as exc:
-            watch.keep(exc)
-    ok = comm.allreduce(int(watch.error is None), op=MPI.MIN)
-    if ok:
-        write_file(part, "w", comm, lambda f, w: _write_checkpoint_body(f, sim, w, counts, off, total, n, out_count),
-                   watch)
+    what = f"writing the checkpoint {path}"
+    collectively(comm, lambda: check_space(part, need) if dom.rank == 0 else None, EXIT_IO, what)
+    watch = Watch(comm, EXIT_IO, what)
+    write_file(part, "w", comm, lambda f, w: _write_checkpoint_body(f, sim, w, counts, off, total, n, out_count),
+               watch)
     if _fault("checkpoint", sim.step_count, dom.rank):
         watch.keep(OSError(5, "injected I/O error (IPMPI_FAULT_RAISE)"))
     try:
@@ -160,7 +155,7 @@ def read_state(path, comm, setup, size_dims):
     size_dims: (ranks, dims) of the job that will continue.  Raises DeckError (exit 2) on every rank
     for a file that is missing, not ipmpi's, made with another grid or deck, damaged or incomplete
     (the ranks agree on it: domain/agree.py)."""
-    from ..domain.agree import Failure, agree, describe
+    from ..domain.agree import EXIT_USAGE, Failure, agree, describe
     st, error = None, None
     try:
         st = _read_state(str(path), comm, setup, size_dims)
@@ -169,10 +164,9 @@ def read_state(path, comm, setup, size_dims):
     except Exception as exc:      # noqa: BLE001 -- a damaged file: h5py's OSError, a KeyError of a missing dataset
         error = DeckError(path, None, f"--restart: the file is damaged or incomplete ({describe(exc)})")
     try:
-        agree(comm, None if error is None else str(error), 2, "--restart")
-    except Failure:
-        first = comm.allgather(None if error is None else str(error))
-        raise DeckError.plain(next(t for t in first if t))
+        agree(comm, None if error is None else str(error), EXIT_USAGE, "--restart")
+    except Failure as exc:
+        raise DeckError.plain(exc.text)       # the failing rank's DeckError text, on every rank
     return st
 
 
@@ -300,17 +294,12 @@ def _check_deck(path, a, setup):
 
 
 def check_output_continues(path, setup):
-    """--restart into an existing output: it must be an ipmpi output of the same deck (DeckError, exit 2).
-    Every rank reads the same attributes, so every rank decides the same."""
+    """--restart into an existing output (io/claim.py has made sure it is an ipmpi output): it must have been
+    written by the same deck (DeckError, exit 2).  Every rank reads the same attributes and decides the same."""
     if not os.path.isfile(path):
         return
-    try:
-        with h5py.File(path, "r") as f:
-            a = dict(f.attrs)
-    except OSError:
-        raise DeckError(path, "--out", "--restart would continue into this file, but it is not an HDF5 file")
-    if "ipmpi_version" not in a or a.get("kind", "") == KIND:
-        raise DeckError(path, "--out", "--restart would continue into this file, but it is not an ipmpi output")
+    with h5py.File(path, "r") as f:
+        a = dict(f.attrs)
     _check_grid(path, a, setup)
     _check_deck(path, a, setup)
 

@@ -15,9 +15,8 @@ import socket
 import time
 
 from ..deck import DeckError
-from ..domain.agree import Failure
+from ..domain.agree import EXIT_IO, EXIT_USAGE, Failure
 
-EXIT_IO = 4
 
 
 def lock_path(output):
@@ -47,9 +46,11 @@ def _slurm_job_gone(job):
     return r.stdout.strip() == "" or "Invalid job id" in r.stderr
 
 
-def _check_path(output, key, deck_path, restart):
+def _check_path(output, key, deck_path):
     """Rank 0: a DeckError or an OSError for an output path that may not be written."""
     import h5py
+
+    from .checkpoint import KIND
     out = os.path.abspath(output)
     if os.path.isdir(out):
         raise OSError(errno.EISDIR, "the output is a directory", out)
@@ -63,7 +64,7 @@ def _check_path(output, key, deck_path, restart):
         try:
             if h5py.is_hdf5(out):
                 with h5py.File(out, "r") as f:
-                    ok = "ipmpi_version" in f.attrs and f.attrs.get("kind", "") != "ipmpi-checkpoint"
+                    ok = "ipmpi_version" in f.attrs and f.attrs.get("kind", "") != KIND
         except OSError:
             ok = False
         if not ok:
@@ -109,22 +110,22 @@ class OutputClaim:
     """Collective: check the output path and lock it for this run (rank 0 decides, all ranks raise the
     same DeckError, exit 2, or Failure, exit 4).  release() at the end of the run (also after an error)."""
 
-    def __init__(self, comm, output, key, deck_path=None, restart=False):
+    def __init__(self, comm, output, key, deck_path=None):
         self.comm, self.path = comm, None
         error = None
         if comm.Get_rank() == 0:
             try:
-                _check_path(output, key, deck_path, restart)
+                _check_path(output, key, deck_path)
                 self.path = _take_lock(output, key)
             except DeckError as exc:
-                error = (2, str(exc))
+                error = (EXIT_USAGE, str(exc))
             except OSError as exc:
                 why = exc.strerror or str(exc)
                 error = (EXIT_IO, f"{output}: {key}: cannot write the output here: {why}"
                          + (f" ({exc.filename})" if exc.filename and str(exc.filename) != os.path.abspath(output) else ""))
         error = comm.bcast(error, root=0)
         if error is not None:
-            if error[0] == 2:
+            if error[0] == EXIT_USAGE:
                 raise DeckError.plain(error[1])
             raise Failure(error[0], error[1])
 

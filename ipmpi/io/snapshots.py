@@ -15,11 +15,10 @@ import numpy as np
 from mpi4py import MPI
 
 from .. import __version__
-from ..domain.agree import Watch, collectively
+from ..domain.agree import EXIT_IO, Watch, collectively
 from ..faults import injected as _fault
 from ..step import N_NR, N_NZ, N_PT, N_U, N_V
 
-EXIT_IO = 4
 
 # tests set IPMPI_FAULT_KILL_SNAPSHOT=N to kill the process in the middle of writing snapshot N
 _KILL_AT = int(os.environ.get("IPMPI_FAULT_KILL_SNAPSHOT", "-1"))
@@ -42,6 +41,7 @@ class OutputFile:
         if resume is not None:
             self._resume(resume)
             return
+
         def body(f, watch):
             a = f.attrs
             a["ipmpi_version"] = __version__
@@ -68,6 +68,7 @@ class OutputFile:
             self.__init__(self.dom, self.setup, self.path)
             self.count = count
             return
+
         def body(f, watch):
             if "snapshots" not in f:
                 f.create_group("snapshots")
@@ -105,6 +106,7 @@ class OutputFile:
         what = f"snapshot {self.count}"
         need = snapshot_bytes(P.layout, total, setup, ledger, timings)
         self.collective(lambda: check_space(self.path, need) if dom.rank == 0 else None, what)
+
         def body(f, watch):
             g = f["snapshots"].create_group(f"{self.count:06d}")
             g.attrs["time"] = time
@@ -126,17 +128,15 @@ class OutputFile:
             r0, r1 = dom.own_r
             gz, gr = dom.oz + z0, dom.or_ + r0
             shape = (setup.nz + 1, setup.nr + 1)
-            # grid/p is always a node pressure, sum w pt / sum w, in every scheme (step/__init__.py's slots)
-            for name, data, dtype in (("p", nodes[..., N_PT], np.float64), ("u", nodes[..., N_U], np.float64),
-                                      ("v", nodes[..., N_V], np.float64), ("node_class", cls, np.int8)):
-                ds = grid.create_dataset(name, shape=shape, dtype=dtype)
+            # grid/p is always a node pressure, sum w pt / sum w, in every scheme (step/__init__.py's slots);
+            # the normals only in the node arrays of runs that compute them
+            columns = [("p", nodes[..., N_PT]), ("u", nodes[..., N_U]), ("v", nodes[..., N_V]), ("node_class", cls)]
+            if nodes.shape[-1] > N_NR:
+                columns += [("normal_z", nodes[..., N_NZ]), ("normal_r", nodes[..., N_NR])]
+            for name, data in columns:
+                ds = grid.create_dataset(name, shape=shape, dtype=data.dtype)
                 _raw(watch, ds, (slice(gz, gz + (z1 - z0)), slice(gr, gr + (r1 - r0))),
-                    np.ascontiguousarray(data[z0:z1, r0:r1]))
-            if nodes.shape[-1] > N_NR:     # the normals, only in the node arrays of runs that compute them
-                for name, slot in (("normal_z", N_NZ), ("normal_r", N_NR)):
-                    ds = grid.create_dataset(name, shape=shape, dtype=np.float64)
-                    _raw(watch, ds, (slice(gz, gz + (z1 - z0)), slice(gr, gr + (r1 - r0))),
-                         np.ascontiguousarray(nodes[z0:z1, r0:r1, slot]))
+                     np.ascontiguousarray(data[z0:z1, r0:r1]))
             if _fault("snapshot-meta", self.count, dom.rank):
                 raise OSError(5, "injected I/O error in a collective call (IPMPI_FAULT_RAISE)")
             if _fault("snapshot", self.count, dom.rank):
