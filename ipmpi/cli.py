@@ -125,7 +125,10 @@ def main(argv=None):
     try:
         from .deck import DeckError, load_deck
         try:
-            args = _parser().parse_args(argv)
+            try:
+                args = _parser().parse_args(argv)
+            except SystemExit as exc:   # --help (0), or argparse's one-line usage error (2), already printed
+                return EXIT_OK if not exc.code else EXIT_USAGE
             wall = _walltime(args.walltime) if args.walltime is not None else _slurm_time_left()
             if args.out is not None and not args.out.strip():
                 raise UsageError("ipmpi: --out: an empty file name")

@@ -138,6 +138,9 @@ class Numerics(_Table):
     viscosity: NonNeg = 0.5                   # B of the linear viscosity, seed (3.5)
     viscosity2: NonNeg = 1.0                  # B2 of the quadratic term (METHOD 10)
     smooth_every: Annotated[int, Field(ge=0)] = 5   # 0: never smooth
+    # the shock sensor (step/sensor.py): the linear viscosity and the smoothing act where the node velocity is
+    # shock-like only (false: everywhere, as the seed); "viscosity" or "smoothing": that one only
+    sensor: Union[bool, Literal["viscosity", "smoothing"]] = False
     divv_limit: Fraction = 0.5   # |divV| dt stays below this
     force: Literal["seed", "compatible"] = "seed"   # node force: seed (3.1)-(3.2), or the pdV-compatible one
     theta: Annotated[Finite, Field(ge=0.5, le=1)] = 1.0   # compatible force: divV of U + theta dt a

@@ -30,6 +30,7 @@ from .step.nodes import classify_nodes, node_force, node_values, pressure_gradie
 from .step.contacts import cut_separated, separate_contacts
 from .step.normals import deposit_material_mass, material_node_mass, node_normals
 from .step.p2g import particle_to_grid
+from .step.sensor import shock_sensor
 from .step.solid import (R_DUDR, R_DVDZ, deposit_stress, deviator_force, deviator_node_force, free_stress, node_stress,
                          shear_rates)
 from .step.update import grid_to_particle_update
@@ -83,6 +84,8 @@ class Scheme:
             node_normals(sim.nodes, sim.cls, sim.raw_normals, sim.n_mat)
         if traction:             # a free surface (and a crack: after the separation) carries no traction
             free_stress(sim.nodes, sim.cls, sim.n_s0)     # (the compatible force's adjoint needs no projection)
+        if sim.sensor:           # where the node velocity is shock-like (step/sensor.py)
+            shock_sensor(sim.nodes, sim.cls, sim.chi)
         return smax, nbad
 
     @staticmethod
@@ -130,7 +133,7 @@ class SeedGas(Scheme):
                                                sim.geo, sim.ints, dt, smooth, sim.B, sim.B2, sim.bc, sim.dest,
                                                sim.local, sim.cls, sim.contacts, sim.separated, s.eos_kind,
                                                s.eos_par, sim.solid, sim.s_row, s.shear, s.strength, sim.t_row,
-                                               sim.a_s0, sim.shp)
+                                               sim.a_s0, sim.shp, sim.sensor, sim.chi)
 
 
 class CompatibleGas(Scheme):
@@ -163,7 +166,7 @@ class CompatibleGas(Scheme):
         if attempt:
             self.grid(sim)
         velocity_update(P.f, P.f_new, P.mat, s.eos_kind, s.eos_par, P.n, sim.acc, sim.nodes, sim.geo, sim.ints, dt,
-                        smooth, sim.theta, sim.bc, sim.cls, sim.contacts, sim.separated, sim.shp)
+                        smooth, sim.theta, sim.bc, sim.cls, sim.contacts, sim.separated, sim.shp, sim.sensor, sim.chi)
         T.lap(S_UPDATE)
         T.bytes(C_HALO_B, reverse_exchange(dom, sim.acc[..., D_V1:D_U1 + 1], sim.no_mask))
         T.lap(S_HALO)
@@ -188,7 +191,7 @@ class CompatibleGas(Scheme):
             cut_separated(sim.acc, sim.separated, sim.a_s0 + R_DUDR, sim.a_s0 + R_DVDZ)
         return (dt,) + compatible_update(P.f, P.f_new, P.mat, s.e_min, P.n, P.p, P.c, sim.acc, sim.geo, sim.ints, dt,
                                          sim.B, sim.B2, sim.bc, sim.dest, sim.local, sim.solid, sim.s_row, s.shear,
-                                         s.strength, sim.t_row, sim.a_s0, sim.shp)
+                                         s.strength, sim.t_row, sim.a_s0, sim.shp, sim.sensor, sim.chi)
 
 
 SCHEMES = {cls.name: cls for cls in (SeedGas, CompatibleGas)}

@@ -14,6 +14,7 @@ from .particles import Particles, paint
 from .schemes import SCHEMES
 from .step import G, N_MMAT
 from .step.bodies import BodyStage
+from .step.sensor import sensor_gate
 from .step.solid import N_SOLID_ACC, N_SOLID_NODE, S_ZR
 from .step.burn import REACT_SUBSTEPS, burn_fraction, react
 from .step.split import count_shape_splits, count_splits, split_particles, split_shaped
@@ -80,6 +81,7 @@ class Simulation:
             extra += [self.l_row + 1] if self.l_row >= 0 else []
             assert extra == list(range(12, 12 + len(extra))), extra
             self.scheme.written = 12 + len(extra)
+        self.sensor = sensor_gate(setup.deck.numerics.sensor)    # viscosity and smoothing where a shock is (step/sensor.py)
         self._allocate_grid()
         self.dest = np.zeros(self.P.capacity, dtype=np.int8)
         self.ledger = Ledger(len(setup.bodies))
@@ -140,6 +142,7 @@ class Simulation:
         self.odd_slot = self.n_s0 + S_ZR if self.solid else -1     # S^zr: odd under reflection
         self.raw_normals = np.zeros(dom.shape + (2,)) if self.normals else None   # normals before averaging
         self.cls = np.zeros(dom.shape, dtype=np.int8)
+        self.chi = np.ones(dom.shape if self.sensor else (1, 1))   # the shock sensor (step/sensor.py)
         self.separated = np.zeros(dom.shape, dtype=np.int8)   # contacts: nodes separated this step (step/contacts.py)
         self.no_mask = np.zeros(dom.shape, dtype=np.int32)    # the second deposit (compatible form) has no materials
         # [nz, nr, oz, or_]: the global node index of local node 0

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Verification driver (issue 3, items 1, 2 and 5): every case at 4+ resolutions, errors, speed, stability.
 
-    python scaling/verify.py [--cases sod lax ...] [--quick] [--ranks 1] [--stability-ranks 1 2]
+    python scaling/verify.py [--cases sod lax ...] [--quick] [--ranks 1] [--stability-ranks 1 2] [--set K=V]
                              [--launcher mpirun] [--jobs 1] [--outdir scaling/results/verification]
     python scaling/verify.py --make-reference [--reference-cells 6400]   # Woodward-Colella reference
 
@@ -145,12 +145,16 @@ def main(argv=None):
     ap.add_argument("--launcher", default="mpirun", help="mpirun | srun | any command taking -n N")
     ap.add_argument("--jobs", type=int, default=1, help="runs at once (timings are only honest with 1)")
     ap.add_argument("--outdir", default=str(RESULTS))
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="a deck override every run gets, e.g. --set numerics.sensor=true (repeatable)")
     ap.add_argument("--no-peers", action="store_true", help="leave the Godunov and pyro2 lines out")
     ap.add_argument("--make-reference", action="store_true", help="(re)make the Woodward-Colella reference run")
     ap.add_argument("--reference-cells", type=int, default=6400)
     ap.add_argument("--resummarize", action="store_true",
                     help="redraw the pictures and summary.md from the CSVs in --outdir, without running ipmpi")
     a = ap.parse_args(argv)
+    for case in CASES.values():
+        case.extra = list(a.set)
     if a.resummarize:
         resummarize(a.cases, a.outdir, a.ranks, a.stability_ranks, a.quick, peers=not a.no_peers)
         return 0

@@ -38,18 +38,20 @@ from . import (CONTACT, D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, D_U1, D_V1, G,
 from .contacts import contact_terms, normal_projection, paid_projection
 from .footprint import footprint, n_sub, reflecting, sub_cell
 from .nodes import _velocity_derivative
+from .sensor import GATE_SMOOTHING, GATE_VISCOSITY
 from .solid import R_DUDR, R_DVDZ, solid_update, store_solid
-from .update import _store, reset_ledger, smoothed_start, viscosity
+from .update import _store, gated_start, reset_ledger, smoothed_start, viscosity
 from . import GEO_H, SHP_LROW
 
 
 @njit(cache=True)
 def velocity_update(f, f_new, mat, eos_kind, eos_par, n, d, nodes, geo, ints, dt, smooth, theta, bc, cls, sliding,
-                    sep, shp):
+                    sep, shp, gate, chi):
     """U1 = Us - dt * (sum w slot), the slots holding -a (nodes.node_force); f_new gets U1, V1 and the
     heat-corrected es in its U, V, E rows; d[..., D_U1 / D_V1] collect sum w M U* (see the module).
     sliding (runs with contacts): at CONTACT nodes the seed's (4.1)-(4.2) velocity for the smoothing, and
-    the normal velocity after the step that of the node, U + dt a (step/contacts.py, as in the seed's form)."""
+    the normal velocity after the step that of the node, U + dt a (step/contacts.py, as in the seed's form).
+    gate (numerics.sensor): the smoothing is gated node by node by the shock sensor chi (update.gated_start)."""
     refl = reflecting(bc)
     d[:, :, D_U1] = 0.0
     d[:, :, D_V1] = 0.0
@@ -71,6 +73,7 @@ def velocity_update(f, f_new, mat, eos_kind, eos_par, n, d, nodes, geo, ints, dt
         arr = 0.0
         bz = 0.0
         br = 0.0
+        gchi = 0.0      # the sensor (gate): sum w chi
         for s in range(ns):
             li, lj, fz, fr, sgz, sgr, rs = sub_cell(z, r, s, fp, geo, ints, refl, shp)
             gz = 0.0
@@ -104,14 +107,20 @@ def velocity_update(f, f_new, mat, eos_kind, eos_par, n, d, nodes, geo, ints, dt
                         vr += w * sgr * V
                         Kt += w * 0.5 * (U * U + V * V)
                     else:
-                        uz += w * nodes[ia, jb, N_U]
-                        vr += w * nodes[ia, jb, N_V]
-                        Kt += w * nodes[ia, jb, N_K]
+                        wg = w * chi[ia, jb] if gate & GATE_SMOOTHING else w    # chi = 1 at the contact and separated nodes
+                        uz += wg * nodes[ia, jb, N_U]
+                        vr += wg * nodes[ia, jb, N_V]
+                        Kt += wg * nodes[ia, jb, N_K]
+                    if gate:
+                        gchi += w * chi[ia, jb]
             az -= sgz * gz
             ar -= sgr * gr
             Ut += sgz * uz
             Vt += sgr * vr
-        Us, Vs, es = smoothed_start(smooth, U, V, f[F_E, k], Ut, Vt, Kt)
+        if gate & GATE_SMOOTHING and smooth:
+            Us, Vs, es = gated_start(U, V, f[F_E, k], Ut, Vt, Kt, gchi)
+        else:
+            Us, Vs, es = smoothed_start(smooth, U, V, f[F_E, k], Ut, Vt, Kt)
         U1 = Us + dt * az
         V1 = Vs + dt * ar
         heat = 0.0
@@ -187,12 +196,13 @@ def node_divergence(nodes, cls, inv_h, d, r_node0, h, alpha):
 
 @njit(cache=True)
 def compatible_update(f, f_new, mat, e_min, n, pres, sound, d, geo, ints, dt, B, B2, bc, dest, ledger, solid, s_row,
-                      shear, spar, t_row, a_s0, shp):
+                      shear, spar, t_row, a_s0, shp, gate, chi):
     """divV = sum w (D U*), rho1 = rho / (1 + divV dt), e1 = es - (p + q)/rho divV dt, q1, and the move
     z1 = z + U1 dt with U1, es from velocity_update (in f_new).  solid (runs with strength): also dU/dr, dV/dz
     of U* (solid.shear_rates, a_s0 on), the deviator's stress power with the same V = M / rho as its deposit
     (so that it is the work of solid.deviator_node_force), and the deviator, eps_p, T and the shape as in the
-    seed's update (solid.solid_update).  Returns as grid_to_particle_update."""
+    seed's update (solid.solid_update).  gate (numerics.sensor): the linear viscosity is B times the shock sensor
+    chi at the particle (step/sensor.py).  Returns as grid_to_particle_update."""
     h = geo[GEO_H]
     l_row = int(shp[SHP_LROW]) if shp is not None else -1
     reset_ledger(ledger)
@@ -213,6 +223,7 @@ def compatible_update(f, f_new, mat, e_min, n, pres, sound, d, geo, ints, dt, B,
         hoop = 0.0
         dUdr = 0.0
         dVdz = 0.0
+        gchi = 0.0
         for s in range(ns):
             li, lj, fz, fr, sgz, sgr, rs = sub_cell(z, r, s, fp, geo, ints, refl, shp)
             sh = 0.0
@@ -224,6 +235,8 @@ def compatible_update(f, f_new, mat, e_min, n, pres, sound, d, geo, ints, dt, B,
                     dUdz += w * d[li + a, lj + b, D_DUDZ]
                     dVdr += w * d[li + a, lj + b, D_DVDR]
                     hoop += w * d[li + a, lj + b, D_HOOP]
+                    if gate:
+                        gchi += w * chi[li + a, lj + b]
                     if solid:
                         sh += w * d[li + a, lj + b, a_s0 + R_DUDR]
                         sv += w * d[li + a, lj + b, a_s0 + R_DVDZ]
@@ -240,7 +253,7 @@ def compatible_update(f, f_new, mat, e_min, n, pres, sound, d, geo, ints, dt, B,
             de, szz, srr, szr, eps, T, lz, lr = solid_update(f, k, mat[k], s_row, t_row, l_row, shear, spar, dUdz,
                                                              dVdr, dUdr, dVdz, hoop, divV, rho, rho1, dt)
             e1 += de
-        q1 = viscosity(rho, rho1, sound[k], h, dUdz + dVdr, B, B2)
+        q1 = viscosity(rho, rho1, sound[k], h, dUdz + dVdr, B * gchi if gate & GATE_VISCOSITY else B, B2)
         bad, gone, odd = _store(f_new, k, z + U1 * dt, r + V1 * dt, U1, V1, rho1, e1, q1, M, e_min[mat[k]], geo,
                                 bc, dest, ledger)
         if solid:

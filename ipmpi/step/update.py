@@ -10,6 +10,7 @@ from ..deck import BC_OUTFLOW
 from ..fields import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
 from . import CONTACT, D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_U1, D_V1, N_K, N_NR, N_NZ, N_PT, N_U, N_V, VACUUM
 from .contacts import CONTACT_RATIO, contact_heat, contact_terms, material_derivatives, normal_projection
+from .sensor import GATE_SMOOTHING, GATE_VISCOSITY
 from .solid import R_DUDR, R_DVDZ, solid_update, store_solid
 from .footprint import acting_density, footprint, n_sub, reflecting, sub_cell
 from . import GEO_ALPHA, GEO_H, SHP_LROW, GEO_R0, GEO_RHI, GEO_Z0, GEO_ZHI, SIDE_RHI, SIDE_RLO, SIDE_ZHI, SIDE_ZLO
@@ -97,6 +98,16 @@ def smoothed_start(smooth, U, V, e, Ut, Vt, Kt):
 
 
 @njit(cache=True, inline="always")
+def gated_start(U, V, e, Ug, Vg, Kg, a):
+    """(Us, Vs, es) of the smoothing gated by the shock sensor (step/sensor.py): Us = (1 - a) U + sum w chi U_n,
+    es = e + (1 - a) |U|^2 / 2 + sum w chi K_n - |Us|^2 / 2, with a = sum w chi (a = 1: smoothed_start's)."""
+    Us = (1.0 - a) * U + Ug
+    Vs = (1.0 - a) * V + Vg
+    heat = 0.5 * (1.0 - a) * (U * U + V * V) + Kg - 0.5 * (Us * Us + Vs * Vs)    # >= 0 but for round-off
+    return Us, Vs, (e + heat if heat > 0.0 else e)
+
+
+@njit(cache=True, inline="always")
 def viscosity(rho, rho1, c, h, div_q, B, B2):
     """q1 = -B rho c h div + B2 rho h^2 div^2 where the particle is compressed (seed 3.5, rho mended;
     METHOD.md 10 for B2), else 0."""
@@ -115,7 +126,8 @@ def reset_ledger(ledger):
 
 @njit(cache=True)
 def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo, ints, dt, smooth, B, B2, bc,
-                            dest, ledger, cls, sliding, sep, eos_kind, eos_par, solid, s_row, shear, spar, t_row, a_s0, shp):
+                            dest, ledger, cls, sliding, sep, eos_kind, eos_par, solid, s_row, shear, spar, t_row, a_s0, shp,
+                            gate, chi):
     """New particle state in f_new from f and the node derivatives d.
 
     Bilinear interpolation (averaged over the particle's sub-points, see footprint.py) of dpt/dz, dpt/dr, dU/dz, dV/dr and of the node
@@ -155,6 +167,8 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
     strain rate and the temperature, at the step's start); with Johnson-Cook (t_row >= 0) the temperature row
     rises by the plastic work (solid.plastic_heating).  With shapes (shp not None) the side vector
     L = (lz, lr) moves by dL/dt = grad(U) L (seed 4.5), the gradient that of the velocity after the step.
+    gate (numerics.sensor): the linear viscosity is B times the shock sensor chi (step/sensor.py, node values)
+    interpolated to the particle, and the smoothing is gated node by node by chi (gated_start).
     Returns (number of bad new states, index of the first, particles that left).
     """
     h, alpha = geo[GEO_H], geo[GEO_ALPHA]
@@ -192,6 +206,7 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
         arr = 0.0
         bz = 0.0
         br = 0.0
+        gchi = 0.0      # the sensor (gate): chi at the particle, sum w chi
         for sp in range(ns):
             li, lj, fz, fr, sgz, sgr, rs = sub_cell(z, r, sp, fp, geo, ints, refl, shp)
             v1s = 0.0
@@ -207,6 +222,8 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
                     w = wz * (fr if b == 1 else 1.0 - fr)
                     ia, jb = li + a, lj + b
                     v1s += w * d[ia, jb, D_V1]
+                    if gate:
+                        gchi += w * chi[ia, jb]
                     gz += w * d[ia, jb, D_DPTDZ]
                     gr += w * d[ia, jb, D_DPTDR]
                     if solid:
@@ -236,6 +253,11 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
                         uz += w * sgz * U
                         vr += w * sgr * V
                         Kt += w * 0.5 * (U * U + V * V)
+                    elif gate & GATE_SMOOTHING:     # the smoothing gated by chi (1 at the contact and separated nodes above)
+                        wg = w * chi[ia, jb]
+                        uz += wg * nodes[ia, jb, N_U]
+                        vr += wg * nodes[ia, jb, N_V]
+                        Kt += wg * nodes[ia, jb, N_K]
                     else:
                         uz += w * nodes[ia, jb, N_U]
                         vr += w * nodes[ia, jb, N_V]
@@ -253,7 +275,10 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
         p = pres[k]           # from particle_to_grid, same state
         c = sound[k]
         q = f[F_Q, k]
-        Us, Vs, es = smoothed_start(smooth, U, V, e, Ut, Vt, Kt)
+        if gate & GATE_SMOOTHING and smooth:
+            Us, Vs, es = gated_start(U, V, e, Ut, Vt, Kt, gchi)
+        else:
+            Us, Vs, es = smoothed_start(smooth, U, V, e, Ut, Vt, Kt)
         rho_a = acting_density(M, rho, r, alpha, fp)
         U1 = Us - dt / rho_a * dptdz
         V1 = Vs - dt / rho_a * dptdr
@@ -274,7 +299,7 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
             e1 += de
         # the viscosity sees the compression in the (z, r) plane only: the alpha V/r part of divV is the
         # geometric convergence of an axisymmetric flow, which would heat cold gas long before a shock
-        q1 = viscosity(rho, rho1, c, h, dUdz + dVdr, B, B2)
+        q1 = viscosity(rho, rho1, c, h, dUdz + dVdr, B * gchi if gate & GATE_VISCOSITY else B, B2)
         bad, gone, odd = _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, e_min[mat[k]], geo, bc, dest, ledger)
         if solid:
             store_solid(f_new, k, s_row, t_row, l_row, szz, srr, szr, eps, T, lz, lr, odd)

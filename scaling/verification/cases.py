@@ -27,6 +27,7 @@ class Case:
         self.primary = primary              # error for the orders and the work-precision picture
         self.secondary = secondary          # (key, label) of a second panel
         self.timeout = timeout
+        self.extra = []                     # --set arguments every run gets (verify.py --set)
 
     def raw(self):
         with open(locate(self.deck), "rb") as fh:
@@ -50,7 +51,7 @@ class Case:
             k = [round((reg["hi"][a] - reg["lo"][a]) / h0) for a in (0, 1)]
             sets.append(f"regions[{i}].hi=[{reg['lo'][0] + k[0] * h!r}, {reg['lo'][1] + k[1] * h!r}]")
         sets.append("run.snapshots=0")
-        return sets, h
+        return sets + list(self.extra), h
 
 
 def _scene(name):

@@ -75,6 +75,12 @@ def test_check_prints_the_setup_and_writes_nothing(tmp_path):
     assert proc.stdout.count("2 x 1 = 2") == 1
 
 
+def test_help_exits_0_without_a_traceback():
+    proc = run_ipmpi(["--help"], check=0)
+    assert "DECK_OR_SCENE" in proc.stdout and "--walltime" in proc.stdout
+    assert "Traceback" not in proc.stderr and "failed" not in proc.stderr
+
+
 def test_scenes_lists_every_scene():
     proc = run_ipmpi(["scenes"], check=0)
     for name in ("sod", "sedov_cylindrical", "sedov_spherical", "noh_planar", "noh_cylindrical",

@@ -1,0 +1,79 @@
+"""The shock sensor (numerics.sensor; issue 15): where the node velocity is shock-like, and only there, the
+viscosity and the smoothing act.
+
+The seed's linear viscosity acts on every compression and its smoothing everywhere; each costs smooth flow a
+first-order error (a standing acoustic wave: README "Smooth flow").  The sensor chi in [0, 1] is a node field:
+
+    chi = ((1 - psi_z) |dU/dz| + (1 - psi_r) |dV/dr|) / (|dU/dz| + |dV/dr|)
+
+with psi the limiter of Caramana, Shashkov and Whalen (J. Comput. Phys. 144, 1998, 70; their eq. 36) on the
+central differences c of the node velocity along its own axis at the node and its two neighbours,
+
+    psi = max(0, min((c_m + c_p) / (2 c_0), 2 c_m / c_0, 2 c_p / c_0, 1)),
+
+which is 1 - O(h^2) where the velocity is smooth, and falls to 0 at a jump (a neighbour's difference small
+beside a large one) and at an extremum of the gradient.  chi weights the two directions by their share of the
+compression, so that a direction with no gradient (a planar flow's transverse velocity) has no say.  At a node
+that is not INTERIOR, or whose stencil touches a non-interior node (free surfaces, contacts, vacuum), chi = 1:
+there the viscosity and the smoothing act as in the seed.
+
+Its two uses (step/update.py, step/compatible.py):
+- the linear viscosity q = -B chi rho c h divV, chi interpolated to the particle (the quadratic term, already
+  second order, is unchanged);
+- the smoothing (seed 3.6) is gated per node: Us = U + sum w chi (U_n - U), and the heat
+  es = e + |U|^2/2 + sum w chi (K_n - |U|^2/2) - |Us|^2/2, which conserve momentum and energy exactly, as the
+  ungated smoothing does (sum over particles of M w chi (U_n - U) is 0 node by node), and whose heat is >= 0
+  (Jensen's inequality: Us is a convex combination of U and the U_n).
+"""
+from numba import njit
+
+from . import INTERIOR, N_U, N_V
+
+# what the sensor gates (the kernels' `gate` argument, bits): the linear viscosity, the smoothing
+GATE_VISCOSITY, GATE_SMOOTHING = 1, 2
+
+
+def sensor_gate(key):
+    """numerics.sensor (false, true, "viscosity", "smoothing") as the kernels' gate bits."""
+    return {False: 0, True: GATE_VISCOSITY | GATE_SMOOTHING, "viscosity": GATE_VISCOSITY,
+            "smoothing": GATE_SMOOTHING}[key]
+
+
+@njit(cache=True, inline="always")
+def _psi(um2, um1, u0, up1, up2):
+    """CSW's limiter on the central differences at a node and its two neighbours (1: smooth, 0: a jump);
+    1 where the node has no difference (it then has no weight in chi)."""
+    c0 = up1 - um1
+    if c0 == 0.0:
+        return 1.0
+    rm = (u0 - um2) / c0
+    rp = (up2 - u0) / c0
+    psi = min(0.5 * (rm + rp), 2.0 * rm, 2.0 * rp, 1.0)
+    return psi if psi > 0.0 else 0.0
+
+
+@njit(cache=True)
+def shock_sensor(nodes, cls, chi):
+    """chi at every node with its 5-point stencils inside the frame (1 on the frame's outer two rows)."""
+    nz, nr = cls.shape
+    chi[:, :] = 1.0
+    for i in range(2, nz - 2):
+        for j in range(2, nr - 2):
+            if cls[i, j] != INTERIOR:
+                continue
+            inside = True
+            for s in range(-2, 3):
+                if cls[i + s, j] != INTERIOR or cls[i, j + s] != INTERIOR:
+                    inside = False
+            if not inside:
+                continue
+            gz = abs(nodes[i + 1, j, N_U] - nodes[i - 1, j, N_U])
+            gr = abs(nodes[i, j + 1, N_V] - nodes[i, j - 1, N_V])
+            if gz + gr == 0.0:
+                chi[i, j] = 0.0
+                continue
+            pz = _psi(nodes[i - 2, j, N_U], nodes[i - 1, j, N_U], nodes[i, j, N_U], nodes[i + 1, j, N_U],
+                      nodes[i + 2, j, N_U])
+            pr = _psi(nodes[i, j - 2, N_V], nodes[i, j - 1, N_V], nodes[i, j, N_V], nodes[i, j + 1, N_V],
+                      nodes[i, j + 2, N_V])
+            chi[i, j] = ((1.0 - pz) * gz + (1.0 - pr) * gr) / (gz + gr)
