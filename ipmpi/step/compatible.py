@@ -38,7 +38,7 @@ from . import (CONTACT, D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, D_U1, D_V1, G,
 from .contacts import contact_terms, normal_projection, paid_projection
 from .footprint import footprint, n_sub, reflecting, sub_cell
 from .nodes import _velocity_derivative
-from .sensor import GATE_SMOOTHING, GATE_VISCOSITY
+from .sensor import GATE_SMOOTHING, GATE_VISCOSITY, viscosity_gate
 from .solid import R_DUDR, R_DVDZ, solid_update, store_solid
 from .update import _store, gated_start, reset_ledger, smoothed_start, viscosity
 from . import GEO_H, SHP_LROW
@@ -253,7 +253,8 @@ def compatible_update(f, f_new, mat, e_min, n, pres, sound, d, geo, ints, dt, B,
             de, szz, srr, szr, eps, T, lz, lr = solid_update(f, k, mat[k], s_row, t_row, l_row, shear, spar, dUdz,
                                                              dVdr, dUdr, dVdz, hoop, divV, rho, rho1, dt)
             e1 += de
-        q1 = viscosity(rho, rho1, sound[k], h, dUdz + dVdr, B * gchi if gate & GATE_VISCOSITY else B, B2)
+        q1 = viscosity(rho, rho1, sound[k], h, dUdz + dVdr,
+                       B * viscosity_gate(gchi, h, dUdz + dVdr, sound[k]) if gate & GATE_VISCOSITY else B, B2)
         bad, gone, odd = _store(f_new, k, z + U1 * dt, r + V1 * dt, U1, V1, rho1, e1, q1, M, e_min[mat[k]], geo,
                                 bc, dest, ledger)
         if solid:

@@ -14,12 +14,12 @@ central differences c of the node velocity along its own axis at the node and it
 which is 1 - O(h^2) where the velocity is smooth, and falls to 0 at a jump (a neighbour's difference small
 beside a large one) and at an extremum of the gradient.  chi weights the two directions by their share of the
 compression, so that a direction with no gradient (a planar flow's transverse velocity) has no say.  At a node
-that is not INTERIOR, or whose stencil touches a non-interior node (free surfaces, contacts, vacuum), chi = 1:
-there the viscosity and the smoothing act as in the seed.
+that is not INTERIOR, or with a neighbour that is not (free surfaces, contacts), or with vacuum two nodes
+away, chi = 1: there the viscosity and the smoothing act as in the seed.
 
 Its two uses (step/update.py, step/compatible.py):
-- the linear viscosity q = -B chi rho c h divV, chi interpolated to the particle (the quadratic term, already
-  second order, is unchanged);
+- the linear viscosity q = -B chi' rho c h divV, with chi' the larger of chi interpolated to the particle and
+  a compression switch (viscosity_gate; the quadratic term, already second order, is unchanged);
 - the smoothing (seed 3.6) is gated per node: Us = U + sum w chi (U_n - U), and the heat
   es = e + |U|^2/2 + sum w chi (K_n - |U|^2/2) - |Us|^2/2, which conserve momentum and energy exactly, as the
   ungated smoothing does (sum over particles of M w chi (U_n - U) is 0 node by node), and whose heat is >= 0
@@ -27,16 +27,32 @@ Its two uses (step/update.py, step/compatible.py):
 """
 from numba import njit
 
-from . import INTERIOR, N_U, N_V
+from . import INTERIOR, N_U, N_V, VACUUM
 
 # what the sensor gates (the kernels' `gate` argument, bits): the linear viscosity, the smoothing
 GATE_VISCOSITY, GATE_SMOOTHING = 1, 2
+# the compression switch of the viscosity's gate: full linear viscosity where -h divV > SWITCH c (viscosity_gate)
+SWITCH = 0.05
 
 
 def sensor_gate(key):
     """numerics.sensor (false, true, "viscosity", "smoothing") as the kernels' gate bits."""
     return {False: 0, True: GATE_VISCOSITY | GATE_SMOOTHING, "viscosity": GATE_VISCOSITY,
             "smoothing": GATE_SMOOTHING}[key]
+
+
+@njit(cache=True, inline="always")
+def viscosity_gate(chi, h, div, c):
+    """The factor of the linear viscosity at a particle: the larger of the sensor chi (interpolated) and the
+    compression switch -h divV / (SWITCH c), at most 1.  The limiter alone reads a shock smeared over three or
+    four cells as smooth inside its ramp (the Lax tube's shock then overshoots by 12% and rings); a compression
+    that strong is no sound wave: in a wave of amplitude dp / p, -h divV / c is about pi h dp / (gamma p), so
+    that the switch is O(h) there and the linear term O(h^2), as the quadratic one."""
+    if div < 0.0 and c > 0.0:
+        s = -h * div / (SWITCH * c)
+        if s > chi:
+            chi = s
+    return chi if chi < 1.0 else 1.0
 
 
 @njit(cache=True, inline="always")
@@ -61,9 +77,14 @@ def shock_sensor(nodes, cls, chi):
         for j in range(2, nr - 2):
             if cls[i, j] != INTERIOR:
                 continue
+            # the node and its neighbours interior, the stencil's ends not vacuum: a rank's classes are right to
+            # G - 1 ghost nodes (classify_nodes reads the 8 neighbours), its masks to G, so that chi is the same
+            # on every decomposition up to G - 2 ghost nodes, beyond the particles' reach
             inside = True
-            for s in range(-2, 3):
+            for s in (-1, 1):
                 if cls[i + s, j] != INTERIOR or cls[i, j + s] != INTERIOR:
+                    inside = False
+                if cls[i + 2 * s, j] == VACUUM or cls[i, j + 2 * s] == VACUUM:
                     inside = False
             if not inside:
                 continue

@@ -10,7 +10,7 @@ from ..deck import BC_OUTFLOW
 from ..fields import F_E, F_M, F_Q, F_R, F_RHO, F_U, F_V, F_Z
 from . import CONTACT, D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_U1, D_V1, N_K, N_NR, N_NZ, N_PT, N_U, N_V, VACUUM
 from .contacts import CONTACT_RATIO, contact_heat, contact_terms, material_derivatives, normal_projection
-from .sensor import GATE_SMOOTHING, GATE_VISCOSITY
+from .sensor import GATE_SMOOTHING, GATE_VISCOSITY, viscosity_gate
 from .solid import R_DUDR, R_DVDZ, solid_update, store_solid
 from .footprint import acting_density, footprint, n_sub, reflecting, sub_cell
 from . import GEO_ALPHA, GEO_H, SHP_LROW, GEO_R0, GEO_RHI, GEO_Z0, GEO_ZHI, SIDE_RHI, SIDE_RLO, SIDE_ZHI, SIDE_ZLO
@@ -299,7 +299,8 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
             e1 += de
         # the viscosity sees the compression in the (z, r) plane only: the alpha V/r part of divV is the
         # geometric convergence of an axisymmetric flow, which would heat cold gas long before a shock
-        q1 = viscosity(rho, rho1, c, h, dUdz + dVdr, B * gchi if gate & GATE_VISCOSITY else B, B2)
+        q1 = viscosity(rho, rho1, c, h, dUdz + dVdr,
+                       B * viscosity_gate(gchi, h, dUdz + dVdr, c) if gate & GATE_VISCOSITY else B, B2)
         bad, gone, odd = _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, e_min[mat[k]], geo, bc, dest, ledger)
         if solid:
             store_solid(f_new, k, s_row, t_row, l_row, szz, srr, szr, eps, T, lz, lr, odd)

@@ -34,6 +34,12 @@ CASES = {
             "--set", "regions[1].hi=[1.0, 0.06]", "--set", "run.t_end=0.15", "--set", "run.snapshots=0"],
     # gas expanding into vacuum with particle splitting: children migrate across rank boundaries
     "vacuum": ["vacuum_expansion", "--set", "run.snapshots=0"],
+    # the shock sensor's node field across rank cuts (step/sensor.py).  Not the vacuum scene: the sensor's ratios
+    # of node differences carry the node sums' last-bit differences between decompositions (chi to 1e-15), and
+    # splitting, a threshold decision, turns them into 6e-5 there; the bitwise node sums of issue 15 remove it
+    "sod_sensor": ["sod", "--set", "grid.h=0.005", "--set", "grid.hi=[1.0, 0.06]", "--set", "regions[0].hi=[0.5, 0.06]",
+                   "--set", "regions[1].hi=[1.0, 0.06]", "--set", "run.t_end=0.15", "--set", "run.snapshots=0",
+                   "--set", "numerics.sensor=true"],
     "sedov": ["sedov_cylindrical", "--set", "grid.h=0.02", "--set", "regions[1].hi=[0.04, 0.04]",
               "--set", "run.t_end=0.2", "--set", "run.snapshots=0"],
     # the compatible force in axisymmetric geometry (the axis and the flux form across rank cuts), splitting

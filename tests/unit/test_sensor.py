@@ -6,8 +6,8 @@ from mpi4py import MPI
 from ipmpi.deck import load_deck
 from ipmpi.particles import F_E, F_M, F_U, F_V
 from ipmpi.simulation import Simulation
-from ipmpi.step import FREE, INTERIOR, N_NODE, N_U, N_V
-from ipmpi.step.sensor import shock_sensor
+from ipmpi.step import FREE, INTERIOR, N_NODE, N_U, N_V, VACUUM
+from ipmpi.step.sensor import SWITCH, sensor_gate, shock_sensor, viscosity_gate
 from ipmpi.step.update import gated_start, smoothed_start
 
 
@@ -48,7 +48,10 @@ def test_the_sensor_is_one_at_a_jump_and_zero_on_linear_flow():
     # a non-interior node in a stencil: the seed's viscosity and smoothing (chi = 1) there
     cls[40, 5] = FREE
     shock_sensor(nodes, cls, chi)
-    assert chi[38:43, 5].min() == 1.0 and chi[37, 5] < 1e-6
+    assert chi[39:42, 5].min() == 1.0 and chi[38, 5] < 1e-6 and chi[42, 5] < 1e-6
+    cls[40, 5] = VACUUM                     # vacuum two nodes away, too
+    shock_sensor(nodes, cls, chi)
+    assert chi[38:43, 5].min() == 1.0 and chi[37, 5] < 1e-6 and chi[43, 5] < 1e-6
 
 
 def test_gated_smoothing_is_the_seeds_at_chi_1_and_never_cools():
@@ -107,3 +110,14 @@ def test_the_gated_smoothing_and_viscosity_conserve_momentum_and_energy():
     assert out[True][0] < 1e-10 and out[False][0] < 1e-10
     chi = out[True][1]
     assert chi.shape == sim.cls.shape and 0.0 <= chi.min() and chi.max() <= 1.0
+
+
+def test_the_viscosity_gate_takes_the_compression_switch_and_the_deck_key():
+    h, c = 0.01, 2.0
+    assert viscosity_gate(0.3, h, 0.0, c) == 0.3                     # no compression: the sensor's value
+    assert viscosity_gate(0.0, h, +50.0, c) == 0.0                    # expansion: none
+    div = -0.5 * SWITCH * c / h                                       # half the switch's compression
+    assert viscosity_gate(0.1, h, div, c) == pytest.approx(0.5)
+    assert viscosity_gate(0.0, h, 10 * div, c) == 1.0                 # a shock: the full linear term
+    assert viscosity_gate(0.2, h, div, 0.0) == 0.2                    # no sound speed (vacuum): the sensor's
+    assert [sensor_gate(k) for k in (False, True, "viscosity", "smoothing")] == [0, 3, 1, 2]
