@@ -1,0 +1,53 @@
+"""The shock sensor on the shock cases: scaling/verify.py's quick sizes with numerics.sensor off (the defaults),
+"viscosity" and true, side by side; the finest size's measures into scaling/results/sensor/summary.md.
+
+    python scaling/sensor_shocks.py              # runs verify.py three times (about 15 minutes here)
+    python scaling/sensor_shocks.py --tabulate   # the table again from the CSVs in scaling/results/sensor/
+"""
+import csv
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+OUT = ROOT / "results" / "sensor"
+CASES = ["sod", "lax", "sedov_cylindrical", "sedov_spherical", "noh_planar", "noh_cylindrical", "vacuum_expansion"]
+SETTINGS = [("defaults (sensor off)", "off", "false"), ('sensor = "viscosity"', "viscosity", '"viscosity"'),
+            ("sensor = true", "on", "true")]
+# the measures per case (scaling/verify.py's docstring defines them)
+MEASURES = {"sod": ["L1_rho"], "lax": ["L1_rho"], "sedov_cylindrical": ["L1_rho", "R_error"],
+            "sedov_spherical": ["L1_rho", "R_error"], "noh_planar": ["L1_rho", "rho_post"],
+            "noh_cylindrical": ["L1_rho", "rho_post"], "vacuum_expansion": ["L1_rho", "front_error"]}
+
+
+def run():
+    for _, tag, value in SETTINGS:
+        subprocess.run([sys.executable, str(ROOT / "verify.py"), "--quick", "--cases", *CASES, "--stability-ranks",
+                        "--no-peers", "--outdir", str(OUT / tag), "--set", f"numerics.sensor={value}"], check=True)
+
+
+def tabulate():
+    lines = ["# The shock sensor on the shock cases", "",
+             "`python scaling/sensor_shocks.py`: scaling/verify.py --quick on 1 rank, the finest quick size of each "
+             "case (its docstring defines the measures; rho_post: Noh's post-shock density, exact 4 planar and 16 "
+             "cylindrical; R_error: Sedov's shock radius, relative; front_error: the vacuum front, in fan lengths).",
+             "", "| case | cells | measure | " + " | ".join(s[0] for s in SETTINGS) + " |",
+             "|---|---|---|" + "---|" * len(SETTINGS)]
+    for case in CASES:
+        rows = []
+        for _, tag, _ in SETTINGS:
+            with open(OUT / tag / f"{case}.csv") as fh:
+                rows.append([r for r in csv.DictReader(fh) if r["ranks"] == "1"][-1])
+        for m in MEASURES[case]:
+            lines.append(f"| {case} | {rows[0]['cells']} | {m} | " + " | ".join(f"{float(r[m]):.4g}" for r in rows)
+                         + " |")
+    lines += ["", "variant_threshold_variance.diff (beside this file): the variant with a threshold on chi and the node "
+              "velocity variance as the smoothing's second gate, measured and not kept (README, \"Smooth flow\")."]
+    (OUT / "summary.md").write_text("\n".join(lines) + "\n")
+    print((OUT / "summary.md").read_text())
+
+
+if __name__ == "__main__":
+    if "--tabulate" not in sys.argv:
+        run()
+    tabulate()
