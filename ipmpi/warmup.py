@@ -1,6 +1,6 @@
 """Compile or load every jitted kernel that a deck can use, on tiny problems (numba's cache is then warm):
 each scheme of schemes.SCHEMES, with particle splitting and sub-point footprints, every equation of state
-(the laws are branches of one kernel), the elastic-plastic step with shapes and their splitting, a rigid body, migration's pack/compact/append and the ledger."""
+(the laws are branches of one kernel), the shock sensor, the elastic-plastic step with shapes and their splitting, a rigid body, migration's pack/compact/append and the ledger."""
 import numpy as np
 
 _DECK = {
@@ -36,6 +36,8 @@ def warm():
         for geometry in ("planar", "axisymmetric"):
             sim = two_steps({**_DECK, "numerics": {**_DECK["numerics"], "force": force},
                              "grid": {**_DECK["grid"], "geometry": geometry}})
+    # the shock sensor (step/sensor.py; numerics.sensor): its node kernel, on the seed force
+    two_steps({**_DECK, "numerics": {**_DECK["numerics"], "sensor": True}})
     # the elastic-plastic step (step/solid.py): material b with strength, on the seed force (and no body: bodies
     # with strength are refused)
     mats = {**_DECK["materials"], "b": {**_DECK["materials"]["b"], "strength": "elastic_plastic",

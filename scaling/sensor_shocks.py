@@ -41,6 +41,22 @@ def tabulate():
         for m in MEASURES[case]:
             lines.append(f"| {case} | {rows[0]['cells']} | {m} | " + " | ".join(f"{float(r[m]):.4g}" for r in rows)
                          + " |")
+    lines += ["", "## Sod's start-up errors (issue 15), per resolution", "",
+              "The largest deviation in the star plateau, PLATEAU_MARGIN = 3 cells clear of the fan's tail and of the "
+              "shock (scaling/verification/measures.py, plateau_measures): dp = max |p / p* - 1| (the blip at the "
+              "contact), du = max |u / u* - 1| (the overshoot behind the shock), de = max e / e*_R - 1 between the "
+              "contact and the shock (the spike of the contact's particles); exact p* 0.3031, u* 0.9274, "
+              "e*_R 2.854.", "",
+              "| cells | " + " | ".join(f"{s[0]}: dp, du, de" for s in SETTINGS) + " |",
+              "|---|" + "---|" * len(SETTINGS)]
+    sod = []
+    for _, tag, _ in SETTINGS:
+        with open(OUT / tag / "sod.csv") as fh:
+            sod.append([r for r in csv.DictReader(fh) if r["ranks"] == "1"])
+    for k, r0 in enumerate(sod[0]):
+        lines.append(f"| {r0['cells']} | " + " | ".join(
+            f"{float(rows[k]['plateau_dp']):.3f}, {float(rows[k]['plateau_du']):.3f}, {float(rows[k]['plateau_de']):+.3f}"
+            for rows in sod) + " |")
     lines += ["", "variant_threshold_variance.diff (beside this file): the variant with a threshold on chi and the node "
               "velocity variance as the smoothing's second gate, measured and not kept (README, \"Smooth flow\")."]
     (OUT / "summary.md").write_text("\n".join(lines) + "\n")

@@ -119,7 +119,32 @@ def measure_riemann(path, case, h):
     out.update(wave_positions(parts, h, lo, hi, waves, func))
     if not waves:                      # Einfeldt 1-2-3: the near-vacuum centre instead
         out.update(centre_measures(parts, h, lo, hi, ref, sol))
+    out.update(plateau_measures(parts, x, t, h, ref, sol))
     return out
+
+
+PLATEAU_MARGIN = 3      # cells kept clear of the fan's tail and of the shock (their smeared width)
+
+
+def plateau_measures(parts, x, t, h, ref, sol):
+    """The start-up errors of issue 15 in the star plateau of a left fan and a right shock (Sod, Lax): between
+    the fan's tail + PLATEAU_MARGIN h and the shock - PLATEAU_MARGIN h, the largest |p / p* - 1| (the pressure
+    blip at the contact), |u / u* - 1| (the overshoot behind the shock) and, between the contact and the shock's
+    margin, the largest e / e*_R - 1 (the internal-energy spike of the contact's particles).  {} for other
+    wave patterns."""
+    w = sol.waves()
+    if "left_tail" not in w or "right_shock" not in w:
+        return {}
+    x_tail, x_c, x_s = (ref["x0"] + w[k] * t for k in ("left_tail", "contact", "right_shock"))
+    m = (x > x_tail + PLATEAU_MARGIN * h) & (x < x_s - PLATEAU_MARGIN * h)
+    if not m.any():
+        return {}
+    g1 = ref["gamma"] - 1.0
+    e_r = sol.p_star / (g1 * sol.rho_star_r)
+    right = m & (x > x_c)
+    return {"plateau_dp": float(np.abs(parts["p"][m] / sol.p_star - 1.0).max()),
+            "plateau_du": float(np.abs(parts["_un"][m] / sol.u_star - 1.0).max()),
+            "plateau_de": float((parts["e"][right] / e_r - 1.0).max()) if right.any() else float("nan")}
 
 
 def centre_measures(parts, h, lo, hi, ref, sol):

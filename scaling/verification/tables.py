@@ -89,7 +89,9 @@ def show(v, fmt=".2e"):
 # per case: extra columns of its summary table (key, header, format)
 EXTRA = {
     "riemann": [("x_contact", "contact", ".4f"), ("dx_contact", "d contact / h", "+.2f"),
-                ("x_shock", "shock", ".4f"), ("dx_shock", "d shock / h", "+.2f")],
+                ("x_shock", "shock", ".4f"), ("dx_shock", "d shock / h", "+.2f"),
+                ("plateau_dp", "max dp/p* plateau", ".3f"), ("plateau_du", "max du/u* plateau", ".3f"),
+                ("plateau_de", "max de/e*R right plateau", "+.3f")],
     "einfeldt123": [("rho_centre", "centre rho (exact 0.0219)", ".4f"), ("gap_width", "empty gap at centre", ".3f"),
                     ("e_centre", "e nearest centre (exact 0.217)", ".3f")],
     "woodward_colella": [("dx_left_shock", "d left shock / h", "+.2f"), ("dx_contact", "d contact / h", "+.2f"),

@@ -117,6 +117,11 @@ TOLERANCES = [
     ("vacuum_expansion", 400, "L1_rho", 0.0143, 1.29e-2),
     ("vacuum_expansion", 400, "abs:front_error", 0.19, -0.168),   # of the fan length
     ("vacuum_expansion", 400, "outermost", ">=0.69", 0.707),      # exact front 1.092
+    # Sod's start-up errors in the star plateau (issue 15; measures.plateau_measures): the blip at the contact,
+    # the overshoot behind the shock and the contact particles' e spike; measured, not yet reduced
+    ("sod", 400, "plateau_dp", 0.25, 0.220),
+    ("sod", 400, "plateau_du", 0.045, 0.035),
+    ("sod", 400, "plateau_de", 0.23, 0.203),
     ("moving_jump", 100, "p_dev_particles", 1.5e-8, 7.8e-9),
     ("moving_jump", 100, "p_dev_grid", 4e-8, 2.7e-8),
     ("moving_jump", 200, "p_dev_particles", 1e-12, 2.2e-15),     # round-off
@@ -168,3 +173,18 @@ def test_leblanc_with_splitting_breaks_down_cleanly(tmp_path, warm_cache):
         from ipmpi.diagnostics.compare import read_ledger
         led = read_ledger(out)
         assert led["min_rho"].min() > 0 and led["min_e"].min() >= 0
+
+
+def test_the_plateau_measures_score_the_exact_solution_0_and_see_a_blip():
+    import numpy as np
+    from ipmpi.exact import solve_riemann
+    from verification.measures import plateau_measures
+    ref = {"x0": 0.5, "gamma": 1.4, "left": (1.0, 0.0, 1.0), "right": (0.125, 0.0, 0.1)}
+    sol = solve_riemann(ref["left"], ref["right"], ref["gamma"])
+    x = np.linspace(0.0, 1.0, 2001)
+    rho, u, p = sol.sample((x - 0.5) / 0.2)
+    parts = {"p": p, "_un": u, "e": p / (0.4 * rho)}
+    m = plateau_measures(parts, x, 0.2, 0.0025, ref, sol)
+    assert max(m.values()) < 1e-12
+    parts["p"] = np.where(np.abs(x - 0.685) < 0.005, 1.1 * p, p)        # a 10% blip at the contact (0.6854)
+    assert plateau_measures(parts, x, 0.2, 0.0025, ref, sol)["plateau_dp"] == pytest.approx(0.1)
