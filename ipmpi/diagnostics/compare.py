@@ -129,6 +129,9 @@ def shock_position(centres, rho, rho_ahead):
     return float(c[k] + (c[k + 1] - c[k]) * (d0 - level) / (d0 - d1))
 
 
+SECTOR = 10.0     # degrees: the width of sedov_measures' direction sectors
+
+
 def sedov_measures(path, index=-1, h=None):
     """Shock radius (half-height of the density jump), peak density and L1(rho) against the exact solution."""
     from ..exact import sedov_radius
@@ -147,7 +150,17 @@ def sedov_measures(path, index=-1, h=None):
     # the exact profile binned the same way, so both measures see the same smearing of the bins
     cex, prof_ex = binned_profile(fine, rho_fine, np.ones_like(fine), edges)
     R_ex = shock_position(cex, prof_ex, ref["rho0"])
-    return {"time": t, "R_exact": float(Rs), "R_exact_binned": R_ex, "R": R_num,
+    # the radius by direction (issue 15: the shock runs ahead along the symmetry walls): in sectors of
+    # SECTOR degrees along z (the wall r = 0, or the axis), along r (the wall z = 0) and on the diagonal
+    theta = np.degrees(np.arctan2(parts["r"], parts["z"]))
+    by_dir = {}
+    for key, (a, b) in (("R_along_z", (0.0, SECTOR)), ("R_along_r", (90.0 - SECTOR, 90.0)),
+                        ("R_diagonal", (45.0 - SECTOR / 2, 45.0 + SECTOR / 2))):
+        m = (theta >= a) & (theta <= b)
+        cs, ps = binned_profile(R[m], parts["rho"][m], vol[m], edges)
+        by_dir[key] = shock_position(cs, ps, ref["rho0"])
+    by_dir["R_wall_excess"] = max(by_dir["R_along_z"], by_dir["R_along_r"]) / by_dir["R_diagonal"] - 1.0
+    return {"time": t, "R_exact": float(Rs), "R_exact_binned": R_ex, "R": R_num, **by_dir,
             "R_error": R_num / Rs - 1.0, "peak_rho": float(np.nanmax(prof)),
             "peak_rho_exact": float(ref["rho0"] * (ref["gamma"] + 1) / (ref["gamma"] - 1)),
             "L1_rho": l1_errors(path, index)["rho"]}

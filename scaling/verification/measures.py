@@ -223,6 +223,8 @@ def measure_sedov(path, case, h):
     m = sedov_measures(path)
     e = l1_errors(path)
     return {"R": m["R"], "R_exact": m["R_exact"], "R_error": m["R_error"], "peak_rho": m["peak_rho"],
+            "R_along_z": m["R_along_z"], "R_along_r": m["R_along_r"], "R_diagonal": m["R_diagonal"],
+            "R_wall_excess": m["R_wall_excess"],
             "peak_rho_exact": m["peak_rho_exact"], "L1_rho": e["rho"], "L1_u": e["u"], "L1_p": e["p"]}
 
 

@@ -41,6 +41,9 @@ def test_sedov_cylindrical_shock_radius(tmp_path, warm_cache):
     # (the compatible force with splitting; the issue asks for 3%)
     assert abs(m["R_error"]) < 0.015, m
     assert 4.0 < m["peak_rho"] < 6.0, m       # measured 4.47
+    # issue 15: the shock runs ahead along the symmetry walls, by about one cell (h = 0.01 of R = 1.0):
+    # measured 1.0159 along both walls, 1.0060 on the diagonal (sectors of 10 degrees)
+    assert m["R_wall_excess"] < 0.015, m
     c = conservation(out)
     assert abs(c["mass_drift"]) < 1e-12       # splitting halves masses exactly; the sums' round-off is 3e-13
     assert abs(c["energy_drift_max"]) < 1e-11, c     # the compatible form conserves energy (seen 1.6e-12)
@@ -54,6 +57,10 @@ def test_sedov_spherical_shock_radius(tmp_path, warm_cache):
     # step sequence; +4.5% with the blast in 2 x 2 cells, whose hot light particles on the axis cut dt fivefold)
     assert abs(m["R_error"]) < 0.025, m
     assert 2.6 < m["peak_rho"] < 6.0, m       # measured 2.92
+    # by direction (issue 15): along the wall z = 0 1.0558, on the diagonal 1.0527, along the axis 1.0302 (exact
+    # 1.0328): the wall runs 0.3% ahead of the diagonal, the axis 2.1% behind it
+    assert m["R_wall_excess"] < 0.01, m
+    assert m["R_along_z"] / m["R_diagonal"] - 1.0 > -0.03, m
     c = conservation(out)
     assert abs(c["energy_drift_max"]) < 1e-11, c
 
