@@ -2,6 +2,7 @@
 "viscosity" and true, side by side; the finest size's measures into scaling/results/sensor/summary.md.
 
     python scaling/sensor_shocks.py              # runs verify.py three times (about 15 minutes here)
+    python scaling/sensor_shocks.py --only viscosity on    # those settings only
     python scaling/sensor_shocks.py --tabulate   # the table again from the CSVs in scaling/results/sensor/
 """
 import csv
@@ -20,10 +21,15 @@ MEASURES = {"sod": ["L1_rho"], "lax": ["L1_rho"], "sedov_cylindrical": ["L1_rho"
             "noh_cylindrical": ["L1_rho", "rho_post"], "vacuum_expansion": ["L1_rho", "front_error"]}
 
 
-def run():
+def run(only=None):
+    """verify.py for each setting (only: the tags to run); the sensor's runs also on 2 ranks (the same errors)."""
     for _, tag, value in SETTINGS:
+        if only and tag not in only:
+            continue
+        ranks = ["2"] if tag == "on" else []
         subprocess.run([sys.executable, str(ROOT / "verify.py"), "--quick", "--cases", *CASES, "--stability-ranks",
-                        "--no-peers", "--outdir", str(OUT / tag), "--set", f"numerics.sensor={value}"], check=True)
+                        *ranks, "--no-peers", "--outdir", str(OUT / tag), "--set", f"numerics.sensor={value}"],
+                       check=True)
 
 
 def tabulate():
@@ -65,5 +71,5 @@ def tabulate():
 
 if __name__ == "__main__":
     if "--tabulate" not in sys.argv:
-        run()
+        run(sys.argv[sys.argv.index("--only") + 1:] if "--only" in sys.argv else None)
     tabulate()

@@ -22,6 +22,7 @@ SETTINGS = [
     ("neither", {"viscosity": 0.0, "viscosity2": 0.0, "smooth_every": 0}),
     ("compatible force", {"force": "compatible"}),
     ("compatible force, sensor", {"force": "compatible", "sensor": True}),
+    ("compatible force, neither", {"force": "compatible", "viscosity": 0.0, "viscosity2": 0.0, "smooth_every": 0}),
 ]
 
 
@@ -35,7 +36,9 @@ def main():
         tmp = comm.bcast(tmp if comm.rank == 0 else None)
         for dims, amp, cells in ((1, 1e-3, cells_1d), (2, 1e-3, cells_2d), (1, 1e-4, cells_1d), (2, 1e-4, cells_2d)):
             for name, num in SETTINGS:
-                if (dims == 2 or amp < 1e-3) and name not in ("defaults", "sensor", "neither"):
+                if dims == 2 and name not in ("defaults", "sensor", "neither"):
+                    continue
+                if amp < 1e-3 and name not in ("defaults", "sensor", "neither", "compatible force, neither"):
                     continue
                 got = [standing_wave(n, num, amplitude=amp, dims=dims, comm=comm, workdir=tmp) for n in cells]
                 errs = [g[0] for g in got]
@@ -46,8 +49,8 @@ def main():
     if comm.rank == 0:
         lines = ["# Smooth flow: a standing acoustic wave, half a period", "",
                  f"`mpirun -n {comm.size} python scaling/smooth_flow.py{' --quick' if quick else ''}` "
-                 "(ipmpi/diagnostics/acoustic.py: p = 1 + 1e-3 cos(pi z) between walls, gamma 1.4; the 2-D case "
-                 "p = 1 + 1e-3 cos(pi z) cos(pi r) on the unit square).  Error: the particles' mean |p - p_exact| "
+                 "(ipmpi/diagnostics/acoustic.py: p = 1 + A cos(pi z) between walls, gamma 1.4; the 2-D case "
+                 "p = 1 + A cos(pi z) cos(pi r) on the unit square; A in each table's title).  Error: the particles' mean |p - p_exact| "
                  "over the amplitude; order: log2 of the error's ratio per halving of h.  At amplitude 1e-3 the wave's "
                  "own nonlinearity floors the error near 2e-6 (1-D, no viscosity and no smoothing); the amplitude "
                  "1e-4 tables show the scheme's order without it.", ""]

@@ -5,7 +5,8 @@ p = 1 + A cos(pi z), isentropic: rho = p^(1/gamma), e = p / ((gamma - 1) rho).  
 (Landau & Lifshitz, Fluid Mechanics, section 64) gives p = 1 + A cos(pi z) cos(pi c t), c = sqrt(gamma); at
 half a period, t = 1 / c, p = 1 - A cos(pi z).  The 2-D case is the same on the unit square with
 p = 1 + A cos(pi z) cos(pi r), whose frequency is pi c sqrt(2): at t = 1 / (c sqrt 2), p = 1 - A cos cos.
-With A = 1e-3 the nonlinear terms (of relative size A) stay far below the errors measured here.
+The nonlinear terms, of relative size A, floor the error: near 2e-6 at A = 1e-3 in 1-D (measured with no
+viscosity and no smoothing), about ten times lower at A = 1e-4 (scaling/smooth_flow.py runs both).
 
 The error is the particles' mean |p - p_exact| over A.  Runs in this process, on `comm` (every rank calls)."""
 import time

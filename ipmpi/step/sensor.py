@@ -13,9 +13,10 @@ central differences c of the node velocity along its own axis at the node and it
 
 which is 1 - O(h^2) where the velocity is smooth, and falls to 0 at a jump (a neighbour's difference small
 beside a large one) and at an extremum of the gradient.  chi weights the two directions by their share of the
-compression, so that a direction with no gradient (a planar flow's transverse velocity) has no say.  At a node
+velocity differences (compression or expansion), so that a direction with no gradient (a planar flow's transverse velocity) has no say.  At a node
 that is not INTERIOR, or with a neighbour that is not (free surfaces, contacts), or with vacuum two nodes
-away, chi = 1: there the viscosity and the smoothing act as in the seed.
+away, chi = 1: there the viscosity and the smoothing act as in the seed.  (A rigid body's nodes are INTERIOR to the
+classes, step/bodies.py: beside a body chi comes from the body's velocity, which the sensor reads as flow.)
 
 Its two uses (step/update.py, step/compatible.py):
 - the linear viscosity q = -B chi' rho c h divV, with chi' the larger of chi interpolated to the particle and

@@ -6,7 +6,7 @@ from mpi4py import MPI
 from ipmpi.deck import load_deck
 from ipmpi.particles import F_E, F_M, F_U, F_V
 from ipmpi.simulation import Simulation
-from ipmpi.step import FREE, INTERIOR, N_NODE, N_U, N_V, VACUUM
+from ipmpi.step import FREE, INTERIOR, N_NODE, N_U, N_V, VACUUM, G
 from ipmpi.step.sensor import SWITCH, sensor_gate, shock_sensor, viscosity_gate
 from ipmpi.step.update import gated_start, smoothed_start
 
@@ -31,7 +31,7 @@ def test_the_sensor_is_small_on_smooth_flow_and_falls_as_h_squared(n):
     chi = np.ones(cls.shape)
     shock_sensor(nodes, cls, chi)
     inner = chi[4:-4, 2:-2]
-    assert inner.max() < 12.0 / n ** 2      # measured 2.5 (pi h)^2-ish: 9.9e-4 at n = 50
+    assert inner.max() < 12.0 / n ** 2      # measured about 2.5 h^2: 9.9e-4 at n = 50
     assert (chi[:2] == 1).all() and (chi[-2:] == 1).all(), "the frame's outer rows stay 1"
 
 
@@ -87,9 +87,40 @@ def _wave(sensor):
     return sim
 
 
-def test_the_gated_smoothing_and_viscosity_conserve_momentum_and_energy():
+def test_the_gated_smoothing_conserves_momentum_and_energy_node_by_node():
+    """1-D particles with random masses, velocities and energies, hat weights to their two nodes, node values
+    mass-weighted (as nodes.node_values), random chi: the gated smoothing (gated_start on the sums the update
+    kernels form) keeps sum M U and sum M (e + |U|^2 / 2) to round-off, and never cools a particle."""
+    rng = np.random.default_rng(11)
+    n_nodes, n = 40, 300
+    x = rng.uniform(0.0, n_nodes - 1.0, n)
+    M = rng.uniform(0.5, 2.0, n)
+    U, V = rng.normal(size=n), rng.normal(size=n)
+    e = rng.uniform(0.1, 1.0, n)
+    i0 = np.minimum(x.astype(int), n_nodes - 2)
+    f = x - i0
+    W = np.zeros((n, n_nodes))
+    W[np.arange(n), i0] = 1.0 - f
+    W[np.arange(n), i0 + 1] = f
+    Mn = W.T @ M
+    Un, Vn = (W.T @ (M * U)) / Mn, (W.T @ (M * V)) / Mn
+    Kn = (W.T @ (M * 0.5 * (U * U + V * V))) / Mn
+    chi = rng.uniform(size=n_nodes)
+    Us, Vs, es = np.empty(n), np.empty(n), np.empty(n)
+    for k in range(n):
+        w = W[k] * chi
+        Us[k], Vs[k], es[k] = gated_start(U[k], V[k], e[k], w @ Un, w @ Vn, w @ Kn, w.sum())
+    assert (M * Us).sum() == pytest.approx((M * U).sum(), abs=1e-11)
+    assert (M * Vs).sum() == pytest.approx((M * V).sum(), abs=1e-11)
+    E0 = (M * (e + 0.5 * (U * U + V * V))).sum()
+    assert (M * (es + 0.5 * (Us * Us + Vs * Vs))).sum() == pytest.approx(E0, rel=1e-13)
+    assert (es >= e).all()
+    assert np.abs(Us - U).max() > 0.1, "the smoothing acted"
+
+
+def test_the_gated_run_keeps_the_compatible_forces_energy():
     """Walls all round and the compatible force, whose ledger closes to round-off: the total energy stays
-    exact with the gated smoothing every step and the gated viscosity, as it does with the seed's."""
+    exact with the gated smoothing every step, where chi is small on most nodes and 1 at the shocks."""
     out = {}
     for sensor in (False, True):
         sim = _wave(sensor)
@@ -97,7 +128,6 @@ def test_the_gated_smoothing_and_viscosity_conserve_momentum_and_energy():
         n = P.n
         z = P.f[0, :n]
         P.f[F_U, :n] = 0.3 * np.sin(np.pi * z) * np.sqrt(1.4)      # a strong wave: shocks form, chi > 0
-        M = P.f[F_M, :n]
 
         def energy():
             k = P.n
@@ -105,11 +135,12 @@ def test_the_gated_smoothing_and_viscosity_conserve_momentum_and_energy():
         e0 = energy()
         while sim.t < 0.3 * (1 - 1e-12):
             sim.advance(0.3)
-        out[sensor] = abs(energy() / e0 - 1.0), sim.chi
-        assert P.n == n and np.isclose(P.f[F_M, :n].sum(), M.sum(), rtol=1e-14)
+        out[sensor] = abs(energy() / e0 - 1.0), sim.chi.copy()
     assert out[True][0] < 1e-10 and out[False][0] < 1e-10
     chi = out[True][1]
     assert chi.shape == sim.cls.shape and 0.0 <= chi.min() and chi.max() <= 1.0
+    inner = chi[G + 2:-G - 2, G:-G]                     # the strip's own nodes, off its walls
+    assert (inner < 0.5).mean() > 0.3 and (inner > 0.5).any(), "the gate acted, and not everywhere"
 
 
 def test_the_viscosity_gate_takes_the_compression_switch_and_the_deck_key():

@@ -21,7 +21,7 @@ def test_the_sensor_makes_smooth_flow_second_order(errors):
     Tolerances: the issue's order 1.8, and the errors within 30% of the measured ones."""
     e = errors["sensor"]
     assert np.log2(e[0] / e[1]) > 1.8
-    assert e[1] < 1.1e-5
+    assert e[0] < 5e-5 and e[1] < 1.1e-5
     d = errors["defaults"]
     assert 0.9 < np.log2(d[0] / d[1]) < 1.1, "the seed's viscosity and smoothing: first order"
     assert d[1] / e[1] > 300
