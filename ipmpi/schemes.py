@@ -30,7 +30,7 @@ from .step.nodes import classify_nodes, node_force, node_values, pressure_gradie
 from .step.contacts import cut_separated, separate_contacts
 from .step.normals import deposit_material_mass, material_node_mass, node_normals
 from .step.p2g import particle_to_grid
-from .step.sensor import shock_sensor
+from .step.sensor import seed_near_bodies, shock_sensor
 from .step.solid import (R_DUDR, R_DVDZ, deposit_stress, deviator_force, deviator_node_force, free_stress, node_stress,
                          shear_rates)
 from .step.update import grid_to_particle_update
@@ -86,6 +86,8 @@ class Scheme:
             free_stress(sim.nodes, sim.cls, sim.n_s0)     # (the compatible force's adjoint needs no projection)
         if sim.sensor:           # where the node velocity is shock-like (step/sensor.py)
             shock_sensor(sim.nodes, sim.cls, sim.chi)
+            if sim.bodies is not None:
+                seed_near_bodies(sim.chi, sim.bodies.bidx)
         return smax, nbad
 
     @staticmethod

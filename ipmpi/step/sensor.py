@@ -15,8 +15,8 @@ which is 1 - O(h^2) where the velocity is smooth, and falls to 0 at a jump (a ne
 beside a large one) and at an extremum of the gradient.  chi weights the two directions by their share of the
 velocity differences (compression or expansion), so that a direction with no gradient (a planar flow's transverse velocity) has no say.  At a node
 that is not INTERIOR, or with a neighbour that is not (free surfaces, contacts), or with vacuum two nodes
-away, chi = 1: there the viscosity and the smoothing act as in the seed.  (A rigid body's nodes are INTERIOR to the
-classes, step/bodies.py: beside a body chi comes from the body's velocity, which the sensor reads as flow.)
+away, chi = 1: there the viscosity and the smoothing act as in the seed; and so at and within two nodes of a rigid body's
+nodes, which the classes count as INTERIOR (seed_near_bodies).
 
 Its two uses (step/update.py, step/compatible.py):
 - the linear viscosity q = -B chi' rho c h divV, with chi' the larger of chi interpolated to the particle and
@@ -67,6 +67,23 @@ def _psi(um2, um1, u0, up1, up2):
     rp = (up2 - u0) / c0
     psi = min(0.5 * (rm + rp), 2.0 * rm, 2.0 * rp, 1.0)
     return psi if psi > 0.0 else 0.0
+
+
+@njit(cache=True)
+def seed_near_bodies(chi, bidx):
+    """chi = 1 (the seed's viscosity and smoothing) at rigid-body nodes (bidx >= 0, step/bodies.py) and within
+    two nodes of one along either axis: the classes count body nodes as INTERIOR, and their velocities are the
+    body's reflection, not flow that the limiter may judge."""
+    nz, nr = bidx.shape
+    for i in range(nz):
+        for j in range(nr):
+            if bidx[i, j] < 0:
+                continue
+            for s in range(-2, 3):
+                if 0 <= i + s < nz:
+                    chi[i + s, j] = 1.0
+                if 0 <= j + s < nr:
+                    chi[i, j + s] = 1.0
 
 
 @njit(cache=True)

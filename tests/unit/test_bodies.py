@@ -270,3 +270,24 @@ def test_a_piston_drives_the_rankine_hugoniot_shock(force, speed, rho, u, energy
     assert 0.99 < L["body_work"][-1] / (p1 * up * 0.05 * 1.0) < 1.02
     E = L["total_energy"] + L["out_energy"] - L["body_work"]
     assert abs(E[-1] / E[0] - 1) < energy
+
+
+def test_the_shock_sensor_keeps_the_seeds_terms_beside_a_body(tmp_path):
+    """numerics.sensor: chi = 1 at the body's nodes and within two nodes of them (the classes count them as
+    interior; sensor.seed_near_bodies), small in the gas at rest away from it."""
+    from ipmpi.step import G
+    sim = _sim(_deck(tmp_path, STREAM), "numerics.sensor=true")
+    for _ in range(5):
+        sim.advance(sim.setup.t_end)
+    body = sim.bodies.bidx >= 0
+    assert body.any()
+    chi = sim.chi
+    assert (chi[body] == 1.0).all()
+    near = np.zeros_like(body)
+    for s in (-2, -1, 1, 2):
+        near |= np.roll(body, s, axis=0) | np.roll(body, s, axis=1)
+    assert (chi[near] == 1.0).all()
+    far = ~near & ~body
+    far[:G + 3] = far[-G - 3:] = False
+    far[:, :G + 3] = far[:, -G - 3:] = False
+    assert np.median(chi[far]) < 0.1
