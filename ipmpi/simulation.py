@@ -142,7 +142,8 @@ class Simulation:
         self.odd_slot = self.n_s0 + S_ZR if self.solid else -1     # S^zr: odd under reflection
         self.raw_normals = np.zeros(dom.shape + (2,)) if self.normals else None   # normals before averaging
         self.cls = np.zeros(dom.shape, dtype=np.int8)
-        self.chi = np.ones(dom.shape if self.sensor else (1, 1))   # the shock sensor (step/sensor.py)
+        # the shock sensor (step/sensor.py); None: the kernels are compiled without its code (as shp)
+        self.chi = np.ones(dom.shape) if self.sensor else None
         self.separated = np.zeros(dom.shape, dtype=np.int8)   # contacts: nodes separated this step (step/contacts.py)
         self.no_mask = np.zeros(dom.shape, dtype=np.int32)    # the second deposit (compatible form) has no materials
         # [nz, nr, oz, or_]: the global node index of local node 0

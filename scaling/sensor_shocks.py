@@ -30,6 +30,9 @@ def run(only=None):
         subprocess.run([sys.executable, str(ROOT / "verify.py"), "--quick", "--cases", *CASES, "--stability-ranks",
                         *ranks, "--no-peers", "--outdir", str(OUT / tag), "--set", f"numerics.sensor={value}"],
                        check=True)
+        for stray in (OUT / tag).glob("*.png"):      # verify.py's per-case pictures and summary: the table is here
+            stray.unlink()
+        (OUT / tag / "summary.md").unlink(missing_ok=True)
 
 
 def tabulate():

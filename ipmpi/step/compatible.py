@@ -107,17 +107,19 @@ def velocity_update(f, f_new, mat, eos_kind, eos_par, n, d, nodes, geo, ints, dt
                         vr += w * sgr * V
                         Kt += w * 0.5 * (U * U + V * V)
                     else:
-                        wg = w * chi[ia, jb] if gate & GATE_SMOOTHING else w    # chi = 1 at the contact and separated nodes
+                        wg = w
+                        if chi is not None and gate & GATE_SMOOTHING:    # chi = 1 at contact, separated nodes
+                            wg *= chi[ia, jb]
                         uz += wg * nodes[ia, jb, N_U]
                         vr += wg * nodes[ia, jb, N_V]
                         Kt += wg * nodes[ia, jb, N_K]
-                    if gate:
+                    if chi is not None:
                         gchi += w * chi[ia, jb]
             az -= sgz * gz
             ar -= sgr * gr
             Ut += sgz * uz
             Vt += sgr * vr
-        if gate & GATE_SMOOTHING and smooth:
+        if chi is not None and gate & GATE_SMOOTHING and smooth:
             Us, Vs, es = gated_start(U, V, f[F_E, k], Ut, Vt, Kt, gchi)
         else:
             Us, Vs, es = smoothed_start(smooth, U, V, f[F_E, k], Ut, Vt, Kt)
@@ -235,7 +237,7 @@ def compatible_update(f, f_new, mat, e_min, n, pres, sound, d, geo, ints, dt, B,
                     dUdz += w * d[li + a, lj + b, D_DUDZ]
                     dVdr += w * d[li + a, lj + b, D_DVDR]
                     hoop += w * d[li + a, lj + b, D_HOOP]
-                    if gate:
+                    if chi is not None:
                         gchi += w * chi[li + a, lj + b]
                     if solid:
                         sh += w * d[li + a, lj + b, a_s0 + R_DUDR]
@@ -253,8 +255,10 @@ def compatible_update(f, f_new, mat, e_min, n, pres, sound, d, geo, ints, dt, B,
             de, szz, srr, szr, eps, T, lz, lr = solid_update(f, k, mat[k], s_row, t_row, l_row, shear, spar, dUdz,
                                                              dVdr, dUdr, dVdz, hoop, divV, rho, rho1, dt)
             e1 += de
-        q1 = viscosity(rho, rho1, sound[k], h, dUdz + dVdr,
-                       B * viscosity_gate(gchi, h, dUdz + dVdr, sound[k]) if gate & GATE_VISCOSITY else B, B2)
+        Bq = B
+        if chi is not None and gate & GATE_VISCOSITY:
+            Bq = B * viscosity_gate(gchi, h, dUdz + dVdr, sound[k])
+        q1 = viscosity(rho, rho1, sound[k], h, dUdz + dVdr, Bq, B2)
         bad, gone, odd = _store(f_new, k, z + U1 * dt, r + V1 * dt, U1, V1, rho1, e1, q1, M, e_min[mat[k]], geo,
                                 bc, dest, ledger)
         if solid:

@@ -13,10 +13,11 @@ central differences c of the node velocity along its own axis at the node and it
 
 which is 1 - O(h^2) where the velocity is smooth, and falls to 0 at a jump (a neighbour's difference small
 beside a large one) and at an extremum of the gradient.  chi weights the two directions by their share of the
-velocity differences (compression or expansion), so that a direction with no gradient (a planar flow's transverse velocity) has no say.  At a node
-that is not INTERIOR, or with a neighbour that is not (free surfaces, contacts), or with vacuum two nodes
-away, chi = 1: there the viscosity and the smoothing act as in the seed; and so at and within two nodes of a rigid body's
-nodes, which the classes count as INTERIOR (seed_near_bodies).
+velocity differences (compression or expansion), so that a direction with no gradient (a planar flow's
+transverse velocity) has no say.  At a node that is not INTERIOR, or with a neighbour that is not (free
+surfaces, contacts), or with vacuum two nodes away, chi = 1: there the viscosity and the smoothing act as in
+the seed; and so at and within two nodes of a rigid body's nodes, which the classes count as INTERIOR
+(seed_near_bodies).
 
 Its two uses (step/update.py, step/compatible.py):
 - the linear viscosity q = -B chi' rho c h divV, with chi' the larger of chi interpolated to the particle and

@@ -126,8 +126,8 @@ def reset_ledger(ledger):
 
 @njit(cache=True)
 def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo, ints, dt, smooth, B, B2, bc,
-                            dest, ledger, cls, sliding, sep, eos_kind, eos_par, solid, s_row, shear, spar, t_row, a_s0, shp,
-                            gate, chi):
+                            dest, ledger, cls, sliding, sep, eos_kind, eos_par, solid, s_row, shear, spar, t_row, a_s0,
+                            shp, gate, chi):
     """New particle state in f_new from f and the node derivatives d.
 
     Bilinear interpolation (averaged over the particle's sub-points, see footprint.py) of dpt/dz, dpt/dr, dU/dz, dV/dr and of the node
@@ -222,7 +222,7 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
                     w = wz * (fr if b == 1 else 1.0 - fr)
                     ia, jb = li + a, lj + b
                     v1s += w * d[ia, jb, D_V1]
-                    if gate:
+                    if chi is not None:
                         gchi += w * chi[ia, jb]
                     gz += w * d[ia, jb, D_DPTDZ]
                     gr += w * d[ia, jb, D_DPTDR]
@@ -253,15 +253,13 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
                         uz += w * sgz * U
                         vr += w * sgr * V
                         Kt += w * 0.5 * (U * U + V * V)
-                    elif gate & GATE_SMOOTHING:     # the smoothing gated by chi (1 at the contact and separated nodes above)
-                        wg = w * chi[ia, jb]
+                    else:
+                        wg = w
+                        if chi is not None and gate & GATE_SMOOTHING:    # chi = 1 at contact, separated nodes
+                            wg *= chi[ia, jb]
                         uz += wg * nodes[ia, jb, N_U]
                         vr += wg * nodes[ia, jb, N_V]
                         Kt += wg * nodes[ia, jb, N_K]
-                    else:
-                        uz += w * nodes[ia, jb, N_U]
-                        vr += w * nodes[ia, jb, N_V]
-                        Kt += w * nodes[ia, jb, N_K]
             dptdz += sgz * gz
             dptdr += sgr * gr
             dUdr += sgz * sgr * sh
@@ -275,7 +273,7 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
         p = pres[k]           # from particle_to_grid, same state
         c = sound[k]
         q = f[F_Q, k]
-        if gate & GATE_SMOOTHING and smooth:
+        if chi is not None and gate & GATE_SMOOTHING and smooth:
             Us, Vs, es = gated_start(U, V, e, Ut, Vt, Kt, gchi)
         else:
             Us, Vs, es = smoothed_start(smooth, U, V, e, Ut, Vt, Kt)
@@ -299,8 +297,10 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
             e1 += de
         # the viscosity sees the compression in the (z, r) plane only: the alpha V/r part of divV is the
         # geometric convergence of an axisymmetric flow, which would heat cold gas long before a shock
-        q1 = viscosity(rho, rho1, c, h, dUdz + dVdr,
-                       B * viscosity_gate(gchi, h, dUdz + dVdr, c) if gate & GATE_VISCOSITY else B, B2)
+        Bq = B
+        if chi is not None and gate & GATE_VISCOSITY:
+            Bq = B * viscosity_gate(gchi, h, dUdz + dVdr, c)
+        q1 = viscosity(rho, rho1, c, h, dUdz + dVdr, Bq, B2)
         bad, gone, odd = _store(f_new, k, z1, r1, U1, V1, rho1, e1, q1, M, e_min[mat[k]], geo, bc, dest, ledger)
         if solid:
             store_solid(f_new, k, s_row, t_row, l_row, szz, srr, szr, eps, T, lz, lr, odd)

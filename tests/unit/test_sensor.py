@@ -135,7 +135,7 @@ def test_the_gated_run_keeps_the_compatible_forces_energy():
         e0 = energy()
         while sim.t < 0.3 * (1 - 1e-12):
             sim.advance(0.3)
-        out[sensor] = abs(energy() / e0 - 1.0), sim.chi.copy()
+        out[sensor] = abs(energy() / e0 - 1.0), sim.chi.copy() if sensor else None
     assert out[True][0] < 1e-10 and out[False][0] < 1e-10
     chi = out[True][1]
     assert chi.shape == sim.cls.shape and 0.0 <= chi.min() and chi.max() <= 1.0
