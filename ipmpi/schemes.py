@@ -6,8 +6,9 @@ its stages in order.  ``Simulation`` picks the scheme named by the deck
 elastic-plastic scheme of the solids issue is one more class here.
 
 Each scheme has two parts:
-- ``grid(sim)``: stage I (particle to grid), the reverse exchange, node values,
-  the forward exchange, node classes and stage II/III's node derivatives or
+- ``grid(sim)``: the neighbours' particle copies (domain/ghosts.py), stage I
+  (particle to grid) in the global order of step/order.py, node values, the
+  forward exchange, node classes and stage II/III's node derivatives or
   node force.  Returns (largest signal speed, bad particles, largest |divV|).
 - ``update(sim, dt, smooth)``: grid to particle and the particle update into
   ``P.f_new``, with the |divV| dt limit.  Returns (dt, bad, first bad, left).
@@ -20,12 +21,13 @@ separation and sliding read them: step/contacts.py; else only a snapshot's grid 
 runs never see it.
 """
 from .diagnostics.timings import C_HALO_B, S_HALO, S_NODES, S_P2G, S_UPDATE
-from .domain.halo import forward_exchange, reverse_exchange
+from .domain.ghosts import send_values
+from .domain.halo import forward_exchange
 from .faults import injected
 from .fields import CORE_FLOAT
 from .step import (D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_U1, D_V1, N_ACC, N_ACC_COMPATIBLE, N_NODE, N_NODE_COMPATIBLE,
                    N_U, N_V)
-from .step.compatible import compatible_update, node_divergence, remap_velocity, velocity_update
+from .step.compatible import compatible_update, deposit_momentum, node_divergence, remap_velocity, velocity_update
 from .step.nodes import classify_nodes, node_force, node_values, pressure_gradient, velocity_divergence
 from .step.contacts import cut_separated, separate_contacts
 from .step.normals import deposit_material_mass, material_node_mass, node_normals
@@ -45,23 +47,25 @@ class Scheme:
     written = len(CORE_FLOAT)   # the gas updates write the core rows z, r, u, v, rho, e, q, mass
 
     def _deposit(self, sim):
-        """Stage I, the reverse and forward exchanges, node values and classes (seed 3.1; METHOD.md 11)."""
+        """The neighbours' particle copies, stage I, the forward exchange, node values and classes (seed 3.1;
+        METHOD.md 11).  Every deposit sums the own particles and the copies in the global order (step/order.py)."""
         s, dom, P, T = sim.setup, sim.dom, sim.P, sim.timings
         T.start()
         if injected("p2g", sim.step_count + 1, dom.rank):
             raise RuntimeError("injected failure in stage I (IPMPI_FAULT_RAISE)")
-        smax, nbad = particle_to_grid(P.f, P.mat, P.n, s.eos_kind, s.eos_par, s.e_min, sim.geo, sim.ints, sim.bc,
+        T.bytes(C_HALO_B, sim.arrange())
+        T.lap(S_HALO)
+        nt, order = sim.nt, sim.order
+        smax, nbad = particle_to_grid(P.f, P.mat, nt, order, s.eos_kind, s.eos_par, s.e_min, sim.geo, sim.ints, sim.bc,
                                       sim.acc, sim.mask, P.p, P.c, self.compatible, sim.fail_row, sim.p_min,
                                       s.shear, sim.shp, sim.burn_row, s.burn_IG, s.burn_Q)
         T.lap(S_P2G)
         if sim.solid:            # the stress deviator's sums (step/solid.py)
-            deposit_stress(P.f, P.n, sim.s_row, sim.geo, sim.ints, sim.bc, sim.acc, sim.a_s0, sim.shp, self.compatible)
+            deposit_stress(P.f, nt, order, sim.s_row, sim.geo, sim.ints, sim.bc, sim.acc, sim.a_s0, sim.shp, self.compatible)
             T.lap(S_P2G)
         if sim.normals_now:      # the per-material node masses of the contact normals (step/normals.py)
-            deposit_material_mass(P.f, P.mat, P.n, sim.geo, sim.ints, sim.bc, sim.acc, sim.a_mat, sim.shp)
+            deposit_material_mass(P.f, P.mat, nt, order, sim.geo, sim.ints, sim.bc, sim.acc, sim.a_mat, sim.shp)
             T.lap(S_P2G)
-        T.bytes(C_HALO_B, reverse_exchange(dom, sim.acc, sim.mask))
-        T.lap(S_HALO)
         node_values(sim.acc, sim.mask, sim.nodes, self.compatible)
         if sim.normals_now:
             material_node_mass(sim.acc, sim.nodes, sim.a_mat, sim.n_mat)
@@ -140,8 +144,8 @@ class SeedGas(Scheme):
 
 class CompatibleGas(Scheme):
     """The energy-compatible gas step (step/compatible.py; README Method note 9): node force F = D^T P
-    from P = sum w V pt, velocities first, their momentum remapped to the nodes (a second reverse and
-    forward exchange), density and energy from the divergence of that node velocity.  With strength the
+    from P = sum w V pt, velocities first, their momentum remapped to the nodes (the copies' momentum from
+    their owners, and a second forward exchange), density and energy from the divergence of that node velocity.  With strength the
     deviator's sums sum w V S go to the nodes too, the force is D^T P - G^T S (solid.deviator_node_force) and
     the update takes the deviator's work from the same rates G U* (solid.shear_rates of U*)."""
     name = "compatible"
@@ -168,10 +172,13 @@ class CompatibleGas(Scheme):
         if attempt:
             self.grid(sim)
         velocity_update(P.f, P.f_new, P.mat, s.eos_kind, s.eos_par, P.n, sim.acc, sim.nodes, sim.geo, sim.ints, dt,
-                        smooth, sim.theta, sim.bc, sim.cls, sim.contacts, sim.separated, sim.shp, sim.sensor, sim.chi)
+                        smooth, sim.theta, sim.bc, sim.cls, sim.contacts, sim.separated, sim.shp, sim.sensor, sim.chi,
+                        sim.mom)
         T.lap(S_UPDATE)
-        T.bytes(C_HALO_B, reverse_exchange(dom, sim.acc[..., D_V1:D_U1 + 1], sim.no_mask))
+        T.bytes(C_HALO_B, send_values(dom, sim.ghost_plan, sim.mom))     # the copies' momentum, from their owners
         T.lap(S_HALO)
+        deposit_momentum(P.f, sim.mom, sim.nt, sim.order, sim.geo, sim.ints, sim.bc, sim.shp, sim.acc)
+        T.lap(S_UPDATE)
         remap_velocity(sim.acc, sim.nodes)
         T.bytes(C_HALO_B, forward_exchange(dom, sim.nodes, sim.bc))
         T.lap(S_HALO)

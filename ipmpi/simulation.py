@@ -7,6 +7,7 @@ from .diagnostics.ledger import Ledger, minima, totals
 from .diagnostics.timings import C_MIG_B, S_BALANCE, S_MIGRATE, S_NODES, S_RED, S_UPDATE, Timings
 from .domain.balance import balanced_cuts, imbalance, predicted_counts
 from .domain.decomposition import Domain
+from .domain.ghosts import GhostPlan, exchange_ghosts
 from .domain.migrate import migrate, redistribute, remove_marked
 from .faults import injected, injected_from
 from .fields import F_E, F_R, F_RHO, F_U, F_V, F_Z
@@ -14,6 +15,7 @@ from .particles import Particles, paint
 from .schemes import SCHEMES
 from .step import G, N_MMAT
 from .step.bodies import BodyStage
+from .step.order import cell_order
 from .step.sensor import sensor_gate
 from .step.solid import N_SOLID_ACC, N_SOLID_NODE, S_ZR
 from .step.burn import REACT_SUBSTEPS, burn_fraction, react
@@ -21,6 +23,7 @@ from .step.split import count_shape_splits, count_splits, split_particles, split
 from .step.update import (L_IE, L_KE, L_MASS, L_MIN_RHO, L_MR, L_MZ, L_OUT_IE, L_OUT_KE, L_OUT_MASS,
                           L_OUT_MR, L_OUT_MZ, N_LEDGER, N_SUM)
 
+SORT_EVERY = 1             # steps between sorts of the own particles by cell (locality; the order is exact anyway)
 SHAPE_GENERATIONS = 15      # a shaped particle splits at most this often (the id's generation bits, split.py)
 COLLAPSE, COLLAPSE_STEPS = 1e-5, 1000      # time_step: a step this far below the first, this many steps in a row
 
@@ -83,6 +86,10 @@ class Simulation:
             self.scheme.written = 12 + len(extra)
         self.sensor = sensor_gate(setup.deck.numerics.sensor)    # viscosity and smoothing where a shock is (step/sensor.py)
         self._allocate_grid()
+        # the deposits' order (step/order.py) over the own particles and the neighbours' copies (domain/ghosts.py)
+        self.nt, self.ghost_plan = self.P.n, GhostPlan()
+        self.order = np.zeros(self.P.capacity, dtype=np.int64)
+        self.mom = np.zeros((2, self.P.capacity))     # the compatible form's momentum M U* (schemes.py)
         self.dest = np.zeros(self.P.capacity, dtype=np.int8)
         self.ledger = Ledger(len(setup.bodies))
         num = setup.deck.numerics
@@ -145,15 +152,43 @@ class Simulation:
         # the shock sensor (step/sensor.py); None: the kernels are compiled without its code (as shp)
         self.chi = np.ones(dom.shape) if self.sensor else None
         self.separated = np.zeros(dom.shape, dtype=np.int8)   # contacts: nodes separated this step (step/contacts.py)
-        self.no_mask = np.zeros(dom.shape, dtype=np.int32)    # the second deposit (compatible form) has no materials
+        self.cell_count = np.zeros((dom.shape[0] - 1) * (dom.shape[1] - 1) + 1, dtype=np.int64)  # cell_order's
         # [nz, nr, oz, or_]: the global node index of local node 0
         self.ints = np.array([self.setup.nz, self.setup.nr, dom.oz, dom.or_], dtype=np.int64)
         # local node index of the physical boundaries [z_lo, z_hi, r_lo, r_hi] on this rank, -1 if not here
         self.bnd = np.array([G if dom.at_zlo else -1, G + dom.ncz if dom.at_zhi else -1,
                              G if dom.at_rlo else -1, G + dom.ncr if dom.at_rhi else -1], dtype=np.int64)
-        self.r_node0 = self.setup.lo[1] + dom.or_ * self.setup.h     # r of local node row 0
+        self.r_node0 = (float(self.setup.lo[1]), float(dom.or_))     # r of local node row j: footprint.node_r
 
     # ------------------------------------------------------------ stages
+    def arrange(self):
+        """The neighbours' copies of the particles that touch this rank's nodes, after the own ones, and the global
+        order of all of them for the deposits (step/order.py).  Returns the bytes sent."""
+        P, dom = self.P, self.dom
+        self.ghost_plan, sent = exchange_ghosts(dom, P, self.geo, self.ints, self.bc, self.shp)
+        self.nt = nt = P.n + self.ghost_plan.ng
+        if self.order.size < nt:
+            self.order = np.zeros(P.capacity, dtype=np.int64)
+            self.mom = np.zeros((2, P.capacity))
+        cell_order(P.f, P.iv, nt, self.geo, self.ints, dom.shape[0] - 1, dom.shape[1] - 1, self.order,
+                   self.cell_count)
+        return sent
+
+    def sort_particles(self):
+        """Put the own particles in the deposits' order (by cell, then id): memory locality for every kernel."""
+        P, dom = self.P, self.dom
+        n = P.n
+        if n < 2:
+            return
+        if self.order.size < P.capacity:
+            self.order = np.zeros(P.capacity, dtype=np.int64)
+            self.mom = np.zeros((2, P.capacity))
+        cell_order(P.f, P.iv, n, self.geo, self.ints, dom.shape[0] - 1, dom.shape[1] - 1, self.order,
+                   self.cell_count)
+        perm = self.order[:n]
+        P.f[:, :n] = P.f[:, perm]
+        P.iv[:, :n] = P.iv[:, perm]
+
     def grid_stage(self):
         """Stages I and II and the node derivatives, on the current particles (the scheme's grid part)."""
         return self.scheme.grid(self)
@@ -215,6 +250,8 @@ class Simulation:
     def advance(self, t_stop):
         """One step of the IP method (METHOD.md section 3)."""
         s, dom, P, T = self.setup, self.dom, self.P, self.timings
+        if self.step_count % SORT_EVERY == 0:
+            self.sort_particles()
         smax, nbad, max_div = self.grid_stage()
         dt = self.time_step(smax, nbad, max_div, t_stop)
         T.lap(S_RED)

@@ -1,46 +1,16 @@
-"""Halo exchanges of node data (METHOD.md section 11, steps 2 and 3).
+"""The halo exchange of node data (METHOD.md section 11, step 3): the owners' node values into the ghost nodes.
 
-Both exchanges go one axis after the other (z, then r, over the full local
-width), so corner nodes reach diagonal neighbours in two hops and no diagonal
-messages are needed.
+It goes one axis after the other (z, then r, over the full local width), so
+corner nodes reach diagonal neighbours in two hops and no diagonal messages are
+needed.  No partial node sums cross a cut: each rank sums its own nodes over its
+particles and the neighbours' copies (ghosts.py, step/order.py), which makes the
+sums bitwise the same on any decomposition.
 """
 import numpy as np
 from mpi4py import MPI
 
 from ..step import G
 from ..step.nodes import fill_boundary_ghosts
-
-
-def _add_band(dom, A, K, send_sl, recv_sl, to, frm):
-    """Send the sums in band send_sl to rank `to`; add what `frm` sends into band recv_sl."""
-    send = np.concatenate([A[send_sl].ravel(), K[send_sl].ravel().astype(np.float64)])
-    recv = np.empty_like(send)
-    dom.cart.Sendrecv(send, dest=to, recvbuf=recv, source=frm)
-    if frm != MPI.PROC_NULL:
-        na = A[recv_sl].size
-        A[recv_sl] += recv[:na].reshape(A[recv_sl].shape)
-        K[recv_sl] |= recv[na:].astype(K.dtype).reshape(K[recv_sl].shape)
-    return send.nbytes if to != MPI.PROC_NULL else 0
-
-
-def reverse_exchange(dom, acc, mask):
-    """Add the partial particle-to-grid sums on non-owned nodes into their owners.
-
-    Sub-points of large particles (footprint.py) reach into the ghost bands on
-    both sides, so both bands go to the neighbours that own them.
-    Returns the bytes this rank sent.
-    """
-    sent = 0
-    for axis, (minus, plus), n_own in ((0, (dom.zm, dom.zp), dom.ncz), (1, (dom.rm, dom.rp), dom.ncr)):
-        if dom.dims[axis] == 1:
-            continue
-        A = np.moveaxis(acc, axis, 0)
-        K = np.moveaxis(mask, axis, 0)
-        hi = G + n_own                        # local index of the first node beyond the owned cells
-        # the high band [hi, hi + G] is the plus neighbour's [G, 2G]; the low band [0, G) the minus one's [hi - G, hi)
-        sent += _add_band(dom, A, K, slice(hi, hi + G + 1), slice(G, 2 * G + 1), plus, minus)
-        sent += _add_band(dom, A, K, slice(0, G), slice(hi - G, hi), minus, plus)
-    return sent
 
 
 def forward_exchange(dom, nodes, bc, odd=-1):

@@ -32,7 +32,7 @@ D_DPTDZ, D_DPTDR, D_DUDZ, D_DVDR, D_V1, D_U1, D_HOOP = range(7)
 N_ACC = 7
 N_ACC_COMPATIBLE = 8
 # runs with normals add one accumulator per material of the deck after the scheme's acc_slots: the
-# per-material mass sums sum w M (normals.deposit_material_mass), added over rank cuts by reverse_exchange
+# per-material mass sums sum w M (normals.deposit_material_mass)
 
 
 # the kernels' small argument arrays (Simulation builds them):

@@ -56,7 +56,7 @@ from ..fields import F_E, F_M, F_R, F_RHO, F_U, F_V, F_Z
 from . import (A_WVOL, D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, FREE, GEO_H, GEO_R0, GEO_RHI, GEO_Z0, GEO_ZHI, INTERIOR,
                INT_OR, INT_OZ, N_K, N_M, N_MASK, N_PT, N_PV, N_RHO, N_U, N_V, VACUUM)
 from ..deck import BC_OUTFLOW
-from .footprint import mirror, reflecting
+from .footprint import mirror, reflecting, node_r
 from .update import KEEP, L_IE, L_KE, L_MR, L_MZ
 
 # the body table: one row per body (body_table)
@@ -437,7 +437,7 @@ def seed_pressure(nodes, acc, bidx, box, own, h, out):
     are that body's push.  Against a flat face at rest they add up to exactly p times its area, and around a
     closed body in a uniform pressure to zero (the set ends where W is full again on every side).  The rest,
     the sum over the other nodes, is the seed force's own departure from momentum conservation (no body's).
-    Written as a sum over the owned nodes n of W (complete there after the reverse exchange) times the
+    Written as a sum over the owned nodes n of W (complete there: domain/ghosts.py) times the
     central difference of those pt; called after fill_body_nodes (the pt the update uses)."""
     nz, nr = bidx.shape
     out[:, :] = 0.0
@@ -518,7 +518,7 @@ def full_volume(nodes, cls, bidx, box, h, r_node0, alpha, refl_bnd, phi):
             if (refl_bnd[0] >= 0 and i < refl_bnd[0]) or (refl_bnd[1] >= 0 and i > refl_bnd[1]) or \
                     (refl_bnd[2] >= 0 and j < refl_bnd[2]) or (refl_bnd[3] >= 0 and j > refl_bnd[3]):
                 continue                                   # a mirror ghost: node_force does not read it
-            rn = r_node0 + j * h
+            rn = node_r(r_node0, j, h)
             vol = h * h * (max(rn, 0.5 * h) if alpha != 0.0 else 1.0)
             for side in range(4):
                 if refl_bnd[side] >= 0 and (i if side < 2 else j) == refl_bnd[side]:

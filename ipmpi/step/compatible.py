@@ -36,7 +36,7 @@ from ..materials.eos import floor_energy
 from . import (CONTACT, D_DPTDR, D_DPTDZ, D_DUDZ, D_DVDR, D_HOOP, D_U1, D_V1, G, N_K, N_M, N_NR, N_NZ, N_PT, N_U,
                N_V, VACUUM)
 from .contacts import contact_terms, normal_projection, paid_projection
-from .footprint import footprint, n_sub, reflecting, sub_cell
+from .footprint import footprint, n_sub, reflecting, sub_cell, node_r
 from .nodes import _velocity_derivative
 from .sensor import GATE_SMOOTHING, GATE_VISCOSITY, viscosity_gate
 from .solid import R_DUDR, R_DVDZ, solid_update, store_solid
@@ -46,15 +46,13 @@ from . import GEO_H, SHP_LROW
 
 @njit(cache=True)
 def velocity_update(f, f_new, mat, eos_kind, eos_par, n, d, nodes, geo, ints, dt, smooth, theta, bc, cls, sliding,
-                    sep, shp, gate, chi):
+                    sep, shp, gate, chi, mom):
     """U1 = Us - dt * (sum w slot), the slots holding -a (nodes.node_force); f_new gets U1, V1 and the
-    heat-corrected es in its U, V, E rows; d[..., D_U1 / D_V1] collect sum w M U* (see the module).
+    heat-corrected es in its U, V, E rows; mom[:, k] the momentum M U* that deposit_momentum sums (see the module).
     sliding (runs with contacts): at CONTACT nodes the seed's (4.1)-(4.2) velocity for the smoothing, and
     the normal velocity after the step that of the node, U + dt a (step/contacts.py, as in the seed's form).
     gate (numerics.sensor): the smoothing is gated node by node by the shock sensor chi (update.gated_start)."""
     refl = reflecting(bc)
-    d[:, :, D_U1] = 0.0
-    d[:, :, D_V1] = 0.0
     for k in range(n):
         M = f[F_M, k]
         fp = footprint(f, k, geo, shp)
@@ -133,9 +131,26 @@ def velocity_update(f, f_new, mat, eos_kind, eos_par, n, d, nodes, geo, ints, dt
         f_new[F_U, k] = U1
         f_new[F_V, k] = V1
         f_new[F_E, k] = es + heat + (theta - 0.5) * dt * dt * (az * az + ar * ar)
-        # the momentum of U* on the nodes, by the same weights and mirror signs as the force was read
-        Uw = M * ((1.0 - theta) * Us + theta * U1)
-        Vw = M * ((1.0 - theta) * Vs + theta * V1)
+        # the momentum of U*, which deposit_momentum puts on the nodes
+        mom[0, k] = M * ((1.0 - theta) * Us + theta * U1)
+        mom[1, k] = M * ((1.0 - theta) * Vs + theta * V1)
+
+
+@njit(cache=True)
+def deposit_momentum(f, mom, n, order, geo, ints, bc, shp, d):
+    """d[..., D_U1 / D_V1] = sum w M U* (mom, from velocity_update; the neighbours' copies get theirs from their
+    owners, domain/ghosts.send_values), by the same weights and mirror signs as the force was read, over the
+    particles in order[:n] (step/order.py)."""
+    refl = reflecting(bc)
+    d[:, :, D_U1] = 0.0
+    d[:, :, D_V1] = 0.0
+    for kk in range(n):
+        k = order[kk]
+        fp = footprint(f, k, geo, shp)
+        z, r = f[F_Z, k], f[F_R, k]
+        ns = n_sub(fp)
+        ws = 1.0 / ns
+        Uw, Vw = mom[0, k], mom[1, k]
         for s in range(ns):
             li, lj, fz, fr, sgz, sgr, rs = sub_cell(z, r, s, fp, geo, ints, refl, shp)
             uw, vw = sgz * Uw, sgr * Vw
@@ -179,7 +194,7 @@ def node_divergence(nodes, cls, inv_h, d, r_node0, h, alpha):
                                         cls[i, j - 1], c, cls[i, j + 1], inv_h)
             hoop = 0.0
             if alpha != 0.0:      # (r V)' / r in flux form (node_force), its limit 2 dV/dr on the axis
-                rj = r_node0 + j * h
+                rj = node_r(r_node0, j, h)
                 if rj > 0.5 * h:
                     hoop = _velocity_derivative((rj - h) * nodes[i, j - 1, N_V], rj * nodes[i, j, N_V],
                                                 (rj + h) * nodes[i, j + 1, N_V], cls[i, j - 1], c, cls[i, j + 1],

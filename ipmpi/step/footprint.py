@@ -159,6 +159,14 @@ def locate(x, x0, inv_h, n):
 
 
 @njit(cache=True, inline="always")
+def node_r(rn, j, h):
+    """The r of local node row j, rn = (r_lo, j0) with j0 the global index of local row 0 (Simulation.r_node0): the
+    same arithmetic, from the global origin, on every rank (a local origin r_lo + j0 h plus j h would differ in the
+    last bit between decompositions)."""
+    return rn[0] + (rn[1] + j) * h
+
+
+@njit(cache=True, inline="always")
 def _sub_point(x, k, nv, a, lo, hi, refl_lo, refl_hi):
     """(coordinate, sign) of sub-point k of nv along one axis of a square footprint, mirrored back into [lo, hi]."""
     if nv == 1:

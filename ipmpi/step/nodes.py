@@ -7,6 +7,7 @@ from ..deck import BC_OUTFLOW
 from . import (A_W, A_WM, A_WMK, A_WMU, A_WMV, A_WPT, A_WPV, A_WVOL, CONTACT, D_DPTDR, D_DPTDZ, D_DUDZ,
                D_DVDR, D_U1, D_V1, FREE, G, INTERIOR, N_K, N_M, N_MASK, N_PT, N_PV, N_RHO, N_U, N_V, SIDE_RHI,
                SIDE_RLO, SIDE_ZHI, SIDE_ZLO, VACUUM)
+from .footprint import node_r
 
 
 @njit(cache=True)
@@ -160,7 +161,7 @@ def pressure_gradient(nodes, cls, inv_h, d, r_node0, h, alpha, gradient):
 
     Returns the largest |dU/dz| + |dV/dr| + alpha |V/r| of the current node
     velocities over the nodes that the rank's particles use, for the time-step
-    limit on |divV| dt (METHOD.md 3).  r_node0 is the r of local node row 0.
+    limit on |divV| dt (METHOD.md 3).  r_node0 = (r_lo, j0) gives the r of local node row j (footprint.node_r).
     """
     nz, nr = cls.shape
     max_div = 0.0
@@ -175,7 +176,7 @@ def pressure_gradient(nodes, cls, inv_h, d, r_node0, h, alpha, gradient):
                                             cls[i - 1, j], c, cls[i + 1, j], inv_h)
                 dvdr = _velocity_derivative(nodes[i, j - 1, N_V], nodes[i, j, N_V], nodes[i, j + 1, N_V],
                                             cls[i, j - 1], c, cls[i, j + 1], inv_h)
-                div = _div_measure(dudz, dvdr, nodes[i, j, N_V], r_node0 + j * h, h, alpha)
+                div = _div_measure(dudz, dvdr, nodes[i, j, N_V], node_r(r_node0, j, h), h, alpha)
                 if div > max_div:
                     max_div = div
     return max_div
@@ -218,7 +219,7 @@ def velocity_divergence(nodes, cls, inv_h, d, dt, r_node0, h, alpha):
             d[i, j, D_DUDZ] = dudz
             d[i, j, D_DVDR] = dvdr
             if G <= i < nz - G and G <= j < nr - G and c != VACUUM:
-                div = _div_measure(dudz, dvdr, d[i, j, D_V1], r_node0 + j * h, h, alpha)
+                div = _div_measure(dudz, dvdr, d[i, j, D_V1], node_r(r_node0, j, h), h, alpha)
                 if div > max_div:
                     max_div = div
     return max_div
@@ -301,10 +302,10 @@ def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
             if (cls[i - 1, j] != FREE and cls[i, j] != FREE and cls[i + 1, j] != FREE and cls[i, j - 1] != FREE
                     and cls[i, j + 1] != FREE and i - 1 > bz_lo and (bz_hi < 0 or i + 1 < bz_hi)
                     and j - 1 > br_lo and (br_hi < 0 or j + 1 < br_hi)
-                    and (alpha == 0.0 or r_node0 + (j - 1) * h > 0.5 * h)):
+                    and (alpha == 0.0 or node_r(r_node0, j - 1, h) > 0.5 * h)):
                 Fz = 0.5 * inv_h * (nodes[i - 1, j, N_PV] - nodes[i + 1, j, N_PV])
                 if alpha != 0.0:
-                    rj = r_node0 + j * h
+                    rj = node_r(r_node0, j, h)
                     Fr = 0.5 * inv_h * rj * (nodes[i, j - 1, N_PV] / (rj - h) - nodes[i, j + 1, N_PV] / (rj + h))
                 else:
                     Fr = 0.5 * inv_h * (nodes[i, j - 1, N_PV] - nodes[i, j + 1, N_PV])
@@ -325,7 +326,7 @@ def node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc):
                     fm, f0, fp = 1.0, 1.0, 1.0
                     if alpha != 0.0:
                         # flux form (r V)' / r, and 2 dV/dr on the axis (compatible.node_divergence)
-                        rkk = r_node0 + kk * h
+                        rkk = node_r(r_node0, kk, h)
                         if rkk < 0.5 * h:
                             fm, f0, fp = 2.0, 2.0, 2.0
                         else:

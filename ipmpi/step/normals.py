@@ -36,11 +36,13 @@ _INV_SQRT2 = 1.0 / math.sqrt(2.0)
 
 
 @njit(cache=True)
-def deposit_material_mass(f, mat, n, geo, ints, bc, acc, a0, shp):
+def deposit_material_mass(f, mat, n, order, geo, ints, bc, acc, a0, shp):
     """Per-material node mass: acc[..., a0 + m] += w M of material m's particles, by the bilinear weights and
-    sub-points of stage I (p2g.particle_to_grid, which zeroes acc first).  Only runs with normals call it."""
+    sub-points of stage I (p2g.particle_to_grid, which zeroes acc first), over the particles in order[:n]
+    (step/order.py).  Only runs with normals call it."""
     refl = reflecting(bc)
-    for k in range(n):
+    for kk in range(n):
+        k = order[kk]
         M = f[F_M, k]
         fp = footprint(f, k, geo, shp)
         slot = a0 + mat[k]
@@ -56,7 +58,7 @@ def deposit_material_mass(f, mat, n, geo, ints, bc, acc, a0, shp):
 
 @njit(cache=True)
 def material_node_mass(acc, nodes, a0, nmat):
-    """Copy the per-material mass sums (complete on owned nodes after the reverse exchange) into the node
+    """Copy the per-material mass sums (complete on owned nodes: domain/ghosts.py) into the node
     slots N_MMAT + m, which the forward exchange then carries to the ghosts."""
     nz, nr, _ = nodes.shape
     for i in range(nz):

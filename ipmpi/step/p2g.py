@@ -43,7 +43,7 @@ def _deposit_pv(acc, li, lj, wz0, wz1, wr0, wr1, ptv):
 
 
 @njit(cache=True)
-def particle_to_grid(f, mat, n, eos_kind, eos_par, e_min, geo, ints, bc, acc, mask, p_out, c_out, compat, fail_row,
+def particle_to_grid(f, mat, n, order, eos_kind, eos_par, e_min, geo, ints, bc, acc, mask, p_out, c_out, compat, fail_row,
                      p_min, shear, shp, burn_row, burn_ig, burn_Q):
     """Deposit bilinear (cloud-in-cell) sums of each particle (each of its sub-points) on the 4 nodes around it.
 
@@ -68,6 +68,8 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, e_min, geo, ints, bc, acc, ma
     (burn_ig's flag, ignition and growth) the closure's mixture of the unreacted and products' laws
     (burn.reactive_pressure, burn_Q the detonation energy per mass).
     A particle is bad if its rho <= 0, its e is below its material's e_min, or pt or c + |v| is not finite.
+    The particles are visited as order[:n] gives them (step/order.py: own particles and the neighbours'
+    copies, in the global order that makes every node's sum the same on any decomposition).
     Returns the largest signal speed c + |v| and the number of bad particles.
     """
     acc[:] = 0.0
@@ -76,7 +78,8 @@ def particle_to_grid(f, mat, n, eos_kind, eos_par, e_min, geo, ints, bc, acc, ma
     smax = 0.0
     nbad = 0
     refl = reflecting(bc)
-    for k in range(n):
+    for kk in range(n):
+        k = order[kk]
         m = mat[k]
         rho = f[F_RHO, k]
         e = f[F_E, k]

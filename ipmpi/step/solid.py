@@ -32,7 +32,7 @@ from ..fields import F_M, F_R, F_RHO, F_Z
 from ..materials.library import (SP_A, SP_B, SP_C, SP_CV, SP_KIND, SP_M, SP_N, SP_RATE0, SP_TMELT, SP_TROOM,
                                  ST_JOHNSON_COOK)
 from ..deck import BC_OUTFLOW
-from .footprint import footprint, n_sub, reflecting, sub_cell
+from .footprint import footprint, n_sub, reflecting, sub_cell, node_r
 from .nodes import _adjoint_weight, _velocity_derivative, hold_walls
 from . import (A_W, D_DPTDR, D_DPTDZ, FREE, N_M, N_NR, N_NZ, N_PT, SIDE_RHI, SIDE_RLO, SIDE_ZHI, SIDE_ZLO,
                VACUUM)
@@ -45,13 +45,14 @@ N_SOLID_ACC = 3
 
 
 @njit(cache=True)
-def deposit_stress(f, n, s_row, geo, ints, bc, acc, a_s0, shp, vol):
+def deposit_stress(f, n, order, s_row, geo, ints, bc, acc, a_s0, shp, vol):
     """acc[..., a_s0 + (S_ZZ, S_RR, S_ZR)] += w S of each particle's sub-points (the weights of stage I;
     p2g.particle_to_grid zeroes acc first), or w V S with vol (the compatible form: V = M / rho, the volume of
     its pdV work).  A sub-point mirrored at a wall or the axis carries its mirror image's S^zr, of the opposite
-    sign under each reflection."""
+    sign under each reflection.  The particles in order[:n] (step/order.py)."""
     refl = reflecting(bc)
-    for k in range(n):
+    for kk in range(n):
+        k = order[kk]
         fp = footprint(f, k, geo, shp)
         ns = n_sub(fp)
         ws = f[F_M, k] / f[F_RHO, k] / ns if vol else 1.0 / ns
@@ -132,7 +133,7 @@ def deviator_force(nodes, d, inv_h, n_s0, r_node0, h, alpha):
             fr = (0.5 * (nodes[i + 1, j, zr] - nodes[i - 1, j, zr]) * inv_h
                   + 0.5 * (nodes[i, j + 1, rr] - nodes[i, j - 1, rr]) * inv_h)
             if alpha != 0.0:
-                r = r_node0 + j * h
+                r = node_r(r_node0, j, h)
                 if r > 0.5 * h:
                     fz += alpha * nodes[i, j, zr] / r
                     fr += alpha * (2.0 * nodes[i, j, rr] + nodes[i, j, zz] - nodes[i, j, n_s0 + S_X]) / r
@@ -187,7 +188,7 @@ def deviator_node_force(nodes, cls, d, inv_h, r_node0, h, alpha, bnd, bc, n_s0):
                                                       False)
                     elif a != 0.0 or b != 0.0:
                         phi = -(a + b)
-                        rkk = r_node0 + kk * h
+                        rkk = node_r(r_node0, kk, h)
                         if rkk < 0.5 * h:
                             fm, f0, fp = 2.0, 2.0, 2.0
                         else:

@@ -44,8 +44,8 @@ def test_rebalancing_keeps_the_load_even_and_the_results_unchanged(tmp_path, war
     assert ratio[-1] <= 1.2 and ratio.max() <= 1.3, ratio.max()   # checked every 5 steps, factor 1.2
     (sa, a), (sb, b) = _parts(static), _parts(balanced)
     assert sa["step"] == sb["step"] and np.array_equal(a["id"], b["id"])
-    for k in ("z", "r", "u", "v", "rho", "e"):
-        assert np.abs(a[k] - b[k]).max() < 1e-10, k
+    for k in ("z", "r", "u", "v", "rho", "e"):      # bitwise: moved cuts change no sum (step/order.py)
+        assert np.array_equal(a[k], b[k]), k
     with h5py.File(balanced, "r") as f:
         last = f["snapshots"][sorted(f["snapshots"])[-1]]
         assert list(last.attrs["cuts_z"]) != [0, 16, 33, 50]   # the cuts moved towards the centre

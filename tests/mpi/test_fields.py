@@ -86,7 +86,7 @@ def test_a_registered_field_survives_migration_splitting_and_restart(tmp_path):
     a, b = (read_snapshot(p, -1)[2] for p in (full, part))
     oa, ob = np.argsort(a["id"]), np.argsort(b["id"])
     assert np.array_equal(a["id"][oa], b["id"][ob]) and np.array_equal(a["tracer_z0"][oa], b["tracer_z0"][ob])
-    np.testing.assert_allclose(b["z"][ob], a["z"][oa], rtol=0, atol=1e-10)
+    assert np.array_equal(b["z"][ob], a["z"][oa])       # bitwise on another rank count (step/order.py)
 
 
 def test_a_restart_file_without_a_field_takes_its_default_or_is_refused(tmp_path):

@@ -1,12 +1,11 @@
-"""Results do not depend on the rank count beyond round-off (METHOD.md 11), and a rank
-without particles takes part in everything."""
+"""Results are bitwise the same on any rank count and decomposition (METHOD.md 11, step/order.py: every node is
+summed over the same particles in the same order everywhere), and a rank without particles takes part in
+everything."""
 import h5py
 import numpy as np
 import pytest
 
 from conftest import run_ipmpi
-
-TOL = 1e-10
 
 
 def _last(path):
@@ -17,31 +16,27 @@ def _last(path):
         return int(g.attrs["step"]), {k: p[k][:][order] for k in p}, f.attrs["decomposition"][:]
 
 
-def _compare(a, b):
-    """Largest difference per field relative to the field's scale (velocities share the speed scale)."""
+def _differ(a, b):
+    """The fields that are not bitwise equal, with how many values differ and the largest difference."""
     assert np.array_equal(a["id"], b["id"])
-    assert np.array_equal(a["material"], b["material"])
-    speed = max(np.abs(a["u"]).max(), np.abs(a["v"]).max())
-    worst = {}
-    for k in ("z", "r", "u", "v", "rho", "e", "p", "q", "mass"):
-        scale = speed if k in ("u", "v") else np.abs(a[k]).max()
-        worst[k] = float(np.abs(a[k] - b[k]).max() / scale) if scale > 0 else float(np.abs(a[k] - b[k]).max())
-    return worst
+    return {k: (int(np.count_nonzero(a[k] != b[k])), float(np.abs(a[k] - b[k]).max()))
+            for k in a if not np.array_equal(a[k], b[k])}
 
 
 CASES = {
     "sod": ["sod", "--set", "grid.h=0.005", "--set", "grid.hi=[1.0, 0.06]", "--set", "regions[0].hi=[0.5, 0.06]",
-            "--set", "regions[1].hi=[1.0, 0.06]", "--set", "run.t_end=0.15", "--set", "run.snapshots=0"],
+            "--set", "regions[1].hi=[1.0, 0.06]", "--set", "run.t_end=0.25", "--set", "run.snapshots=0"],
     # gas expanding into vacuum with particle splitting: children migrate across rank boundaries
     "vacuum": ["vacuum_expansion", "--set", "run.snapshots=0"],
-    # the shock sensor's node field across rank cuts (step/sensor.py).  Not the vacuum scene: the sensor's ratios
-    # of node differences carry the node sums' last-bit differences between decompositions (chi to 1e-15), and
-    # splitting, a threshold decision, turns them into 6e-5 there; the bitwise node sums of issue 15 remove it
+    # the shock sensor's node field across rank cuts (step/sensor.py)
     "sod_sensor": ["sod", "--set", "grid.h=0.005", "--set", "grid.hi=[1.0, 0.06]", "--set", "regions[0].hi=[0.5, 0.06]",
-                   "--set", "regions[1].hi=[1.0, 0.06]", "--set", "run.t_end=0.15", "--set", "run.snapshots=0",
+                   "--set", "regions[1].hi=[1.0, 0.06]", "--set", "run.t_end=0.25", "--set", "run.snapshots=0",
                    "--set", "numerics.sensor=true"],
+    # load balancing: the cuts move every 10 steps (Noh's gas gathers at the centre)
+    "noh_balanced": ["noh_cylindrical", "--set", "grid.h=0.02", "--set", "run.t_end=0.6", "--set", "numerics.cfl=0.18",
+                     "--set", "grid.balance_every=10", "--set", "grid.balance_factor=1.02", "--set", "run.snapshots=0"],
     "sedov": ["sedov_cylindrical", "--set", "grid.h=0.02", "--set", "regions[1].hi=[0.04, 0.04]",
-              "--set", "run.t_end=0.2", "--set", "run.snapshots=0"],
+              "--set", "run.t_end=0.4", "--set", "run.snapshots=0"],
     # the compatible force in axisymmetric geometry (the axis and the flux form across rank cuts), splitting
     "sedov_spherical": ["sedov_spherical", "--set", "grid.h=0.02", "--set", "regions[1].hi=[0.04, 0.04]",
                         "--set", "run.t_end=0.05", "--set", "run.snapshots=0"],
@@ -53,20 +48,18 @@ def test_ranks_agree_with_one_rank(tmp_path, case, warm_cache):
     args = CASES[case]
     run_ipmpi(args + ["--out", tmp_path / "r1.h5", "--quiet"], check=0)
     step1, ref, _ = _last(tmp_path / "r1.h5")
-    assert step1 >= 100
+    assert step1 >= 200
     layouts = [(2, "slab"), (3, "slab"), (4, "[2, 2]")]
     if case == "vacuum":
-        # splitting is a threshold decision: the 8 identical particles of a column split in the same step on
-        # slabs, but on a 2 x 2 block their round-off differs across the r cut and some split a step later
-        layouts = layouts[:2]
+        layouts = layouts[:2]       # its strip is 8 cells across: too narrow for 2 ranks along r (MIN_CELLS)
     for ranks, dec in layouts:
         out = tmp_path / f"r{ranks}.h5"
         run_ipmpi(args + ["--set", f"grid.decomposition={dec}", "--out", out, "--quiet"], ranks=ranks, check=0)
         step, got, dims = _last(out)
         assert int(np.prod(dims)) == ranks and (dec != "[2, 2]" or list(dims) == [2, 2])
         assert step == step1
-        worst = _compare(ref, got)
-        assert max(worst.values()) < TOL, (ranks, dec, worst)
+        assert sorted(got) == sorted(ref)
+        assert not _differ(ref, got), (ranks, dec, _differ(ref, got))
 
 
 def test_ranks_without_particles_take_part(tmp_path, warm_cache):
@@ -83,4 +76,4 @@ def test_ranks_without_particles_take_part(tmp_path, warm_cache):
         n = [f["snapshots"][s]["particles"]["id"].shape[0] for s in snaps]
         assert n[-1] >= n[0] > 0          # particles split as the gas rarefies
     run_ipmpi(args[:-1] + [tmp_path / "empty1.h5"], check=0)
-    assert max(_compare(_last(tmp_path / "empty1.h5")[1], _last(out)[1]).values()) < TOL
+    assert not _differ(_last(tmp_path / "empty1.h5")[1], _last(out)[1])

@@ -49,7 +49,7 @@ def test_restart_on_the_same_ranks_is_bitwise(tmp_path, warm_cache, ranks):
 
 @pytest.mark.parametrize("before,after", [(1, 2), (2, 3)])
 def test_restart_on_another_rank_count(tmp_path, warm_cache, before, after):
-    """Particles are redistributed by position; the result equals the straight run to round-off."""
+    """Particles are redistributed by position; the result equals the straight run bitwise (step/order.py)."""
     full, part = tmp_path / "full.h5", tmp_path / "part.h5"
     run_ipmpi(SEDOV + ["--set", "run.max_steps=100", "--out", full], ranks=before, check=0)
     run_ipmpi(SEDOV + ["--set", "run.max_steps=50", "--set", "run.checkpoint_every_steps=50", "--out", part],
@@ -57,9 +57,7 @@ def test_restart_on_another_rank_count(tmp_path, warm_cache, before, after):
     run_ipmpi(SEDOV + ["--set", "run.max_steps=100", "--set", "grid.decomposition=slab", "--out", part,
                        "--restart", tmp_path / "part.chk000000050.h5"], ranks=after, check=0)
     d, dt = _diff(full, part)
-    # the time too agrees to round-off only: the |divV| dt limit (active in the blast's first steps) reads
-    # node sums, whose order of summation depends on the ranks
-    assert d < 1e-10 and abs(dt) < 1e-12
+    assert d == 0.0 and dt == 0.0
 
 
 def test_checkpoints_by_time_keep_the_newest(tmp_path, warm_cache):

@@ -151,7 +151,8 @@ p = 0.0
     P = sim.P
     c = math.sqrt(4.4 * 6.0e8 / 1000.0)
     assert np.abs(P.f[F_U, :P.n]).max() < 1e-9 * c and np.abs(P.f[F_V, :P.n]).max() < 1e-9 * c
-    assert np.abs(P.f[F_Z, :P.n] - z0).max() < 1e-12 and np.abs(P.f[F_R, :P.n] - r0).max() < 1e-12
+    by_id = np.argsort(P.ids[:P.n])            # painted in the order of their ids; a step sorts them by cell
+    assert np.abs(P.f[F_Z, by_id] - z0).max() < 1e-12 and np.abs(P.f[F_R, by_id] - r0).max() < 1e-12
 
 
 PULL = """

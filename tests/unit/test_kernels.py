@@ -59,13 +59,15 @@ def test_smoothing_heat_is_never_negative_and_conserves_energy(force):
                f"numerics.force={force}")
     for _ in range(30):
         sim.advance(1.0)
-    e0 = sim.P.f[F_E, :sim.P.n].copy()
+    P = sim.P
+    e0 = P.f[F_E, :P.n][np.argsort(P.ids[:P.n])]        # by id: a step sorts the particles (step/order.py)
     E0 = sim.ledger.rows[-1][9]
     sim.cfl = 1e-9
     sim.advance(1.0)
     E1 = sim.ledger.rows[-1][9]
     assert abs(E1 / E0 - 1) < 1e-8
-    assert (sim.P.f[F_E, :sim.P.n] >= e0 - 1e-12 * np.abs(e0).max()).all()
+    e1 = P.f[F_E, :P.n][np.argsort(P.ids[:P.n])]
+    assert (e1 >= e0 - 1e-12 * np.abs(e0).max()).all()
 
 
 def test_splitting_conserves_mass_momentum_energy():
@@ -198,7 +200,7 @@ def test_compatible_force_is_the_adjoint_of_the_node_divergence(alpha, kinds):
     P = nodes[..., N_PV] * real
     U = np.stack([nodes[..., N_U], nodes[..., N_V]], -1)
     d = np.zeros((n, n, N_ACC))
-    r_node0 = -G * h                                    # r = 0 on the r_lo boundary nodes
+    r_node0 = (0.0, float(-G))                           # r = 0 on the r_lo boundary nodes (footprint.node_r)
     node_force(nodes, cls, d, 1 / h, r_node0, h, alpha, bnd, bc)
     node_divergence(nodes, cls, 1 / h, d, r_node0, h, alpha)
     work = -np.sum(d[..., D_DPTDZ][real] * U[..., 0][real] + d[..., D_DPTDR][real] * U[..., 1][real])
@@ -277,7 +279,7 @@ def test_compatible_stress_force_is_the_adjoint_of_the_velocity_gradient(alpha, 
     Szz, Srr, Szr = (nodes[..., n_s0 + c] for c in (S_ZZ, S_RR, S_ZR))
     U, V = nodes[..., N_U].copy(), nodes[..., N_V].copy()
     d = np.zeros((n, n, N_ACC + N_SOLID_ACC))
-    r_node0 = -G * h
+    r_node0 = (0.0, float(-G))
     node_force(nodes, cls, d, 1 / h, r_node0, h, alpha, bnd, bc)
     deviator_node_force(nodes, cls, d, 1 / h, r_node0, h, alpha, bnd, bc, n_s0)
     Fz, Fr = -d[..., D_DPTDZ].copy(), -d[..., D_DPTDR].copy()

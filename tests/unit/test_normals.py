@@ -46,7 +46,7 @@ def node_field(material_at, nmat=2, n_cells=NC, ppc=2):
     bc = np.zeros(4, dtype=np.int64)
     shape = (n_cells + 1, n_cells + 1)
     acc = np.zeros(shape + (nmat,))
-    deposit_material_mass(f, mat, n, geo, ints, bc, acc, 0, None)
+    deposit_material_mass(f, mat, n, np.arange(n), geo, ints, bc, acc, 0, None)
     nodes = np.zeros(shape + (N_MMAT + nmat,))
     material_node_mass(acc, nodes, 0, nodes.shape[2] - N_MMAT)
     mask = np.zeros(shape, dtype=np.int64)
