@@ -22,6 +22,9 @@ from ..step.order import particle_span
 from .migrate import buffer_rows
 
 
+GHOST_TAG = 71       # the copies' messages (probed for their size)
+
+
 class GhostPlan:
     """The copies of one exchange: per pass (axis, direction) the local indices sent and the slice received."""
 
@@ -57,10 +60,14 @@ def exchange_ghosts(dom, P, geo, ints, bc, shp):
             buf[:nf] = P.f[:, idx]
             buf[nf::2] = P.iv[:, idx] >> 32
             buf[nf + 1::2] = P.iv[:, idx] & 0xFFFFFFFF
-            cnt = dom.cart.sendrecv(idx.size, dest=to, source=frm)
-            cnt = 0 if cnt is None else int(cnt)
+            # one message each way: its size is probed (a rank with no neighbour there gets count 0)
+            req = dom.cart.Isend(buf, dest=to, tag=GHOST_TAG)
+            status = MPI.Status()
+            dom.cart.Probe(source=frm, tag=GHOST_TAG, status=status)
+            cnt = status.Get_count(MPI.DOUBLE) // NB if frm != MPI.PROC_NULL else 0
             recv = np.empty((NB, cnt))
-            dom.cart.Sendrecv(buf, dest=to, recvbuf=recv, source=frm)
+            dom.cart.Recv(recv, source=frm, tag=GHOST_TAG)
+            req.Wait()
             sent += buf.nbytes if to != MPI.PROC_NULL else 0
             at = P.n + plan.ng
             grow(P, at + cnt)
