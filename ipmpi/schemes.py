@@ -53,8 +53,7 @@ class Scheme:
         T.start()
         if injected("p2g", sim.step_count + 1, dom.rank):
             raise RuntimeError("injected failure in stage I (IPMPI_FAULT_RAISE)")
-        T.bytes(C_HALO_B, sim.arrange())
-        T.lap(S_HALO)
+        T.bytes(C_HALO_B, sim.arrange())        # (its own laps: the order to p2g, the copies to halo)
         nt, order = sim.nt, sim.order
         smax, nbad = particle_to_grid(P.f, P.mat, nt, order, s.eos_kind, s.eos_par, s.e_min, sim.geo, sim.ints, sim.bc,
                                       sim.acc, sim.mask, P.p, P.c, self.compatible, sim.fail_row, sim.p_min,

@@ -4,7 +4,7 @@ step/, the MPI in domain/ and io/."""
 import numpy as np
 
 from .diagnostics.ledger import Ledger, minima, totals
-from .diagnostics.timings import C_MIG_B, S_BALANCE, S_MIGRATE, S_NODES, S_RED, S_UPDATE, Timings
+from .diagnostics.timings import C_MIG_B, S_BALANCE, S_HALO, S_MIGRATE, S_NODES, S_P2G, S_RED, S_UPDATE, Timings
 from .domain.balance import balanced_cuts, imbalance, predicted_counts
 from .domain.decomposition import Domain
 from .domain.ghosts import GhostPlan, exchange_ghosts
@@ -15,7 +15,7 @@ from .particles import Particles, paint
 from .schemes import SCHEMES
 from .step import G, N_MMAT
 from .step.bodies import BodyStage
-from .step.order import cell_order
+from .step.order import cell_order, permute_columns
 from .step.sensor import sensor_gate
 from .step.solid import N_SOLID_ACC, N_SOLID_NODE, S_ZR
 from .step.burn import REACT_SUBSTEPS, burn_fraction, react
@@ -23,8 +23,8 @@ from .step.split import count_shape_splits, count_splits, split_particles, split
 from .step.update import (L_IE, L_KE, L_MASS, L_MIN_RHO, L_MR, L_MZ, L_OUT_IE, L_OUT_KE, L_OUT_MASS,
                           L_OUT_MR, L_OUT_MZ, N_LEDGER, N_SUM)
 
-SORT_EVERY = 1             # steps between sorts of the own particles by cell (locality; the order is exact anyway)
 SHAPE_GENERATIONS = 15      # a shaped particle splits at most this often (the id's generation bits, split.py)
+SORT_EVERY = 10     # steps between sorts of the own particles (locality only: the deposits' order is exact anyway)
 COLLAPSE, COLLAPSE_STEPS = 1e-5, 1000      # time_step: a step this far below the first, this many steps in a row
 
 
@@ -87,7 +87,7 @@ class Simulation:
         self.sensor = sensor_gate(setup.deck.numerics.sensor)    # viscosity and smoothing where a shock is (step/sensor.py)
         self._allocate_grid()
         # the deposits' order (step/order.py) over the own particles and the neighbours' copies (domain/ghosts.py)
-        self.nt, self.ghost_plan = self.P.n, GhostPlan()
+        self.nt, self.ghost_plan, self.arranged = self.P.n, GhostPlan(), False
         self.order = np.zeros(self.P.capacity, dtype=np.int64)
         self.mom = np.zeros((2, self.P.capacity))     # the compatible form's momentum M U* (schemes.py)
         self.dest = np.zeros(self.P.capacity, dtype=np.int8)
@@ -162,32 +162,39 @@ class Simulation:
 
     # ------------------------------------------------------------ stages
     def arrange(self):
-        """The neighbours' copies of the particles that touch this rank's nodes, after the own ones, and the global
-        order of all of them for the deposits (step/order.py).  Returns the bytes sent."""
+        """The own particles sorted by the deposits' order every SORT_EVERY steps (by cell, then id: memory
+        locality for every kernel), the neighbours' copies of the particles that touch this rank's nodes after them (domain/ghosts.py), and the
+        global order of all of them for the deposits (step/order.py).  Once per state of the particles: a retried
+        grid stage (the |divV| dt limit) reuses it (``arranged``, cleared when the particles change).  Returns the
+        bytes sent."""
+        if self.arranged:
+            return 0
         P, dom = self.P, self.dom
-        self.ghost_plan, sent = exchange_ghosts(dom, P, self.geo, self.ints, self.bc, self.shp)
-        self.nt = nt = P.n + self.ghost_plan.ng
-        if self.order.size < nt:
-            self.order = np.zeros(P.capacity, dtype=np.int64)
-            self.mom = np.zeros((2, P.capacity))
-        cell_order(P.f, P.iv, nt, self.geo, self.ints, dom.shape[0] - 1, dom.shape[1] - 1, self.order,
-                   self.cell_count)
-        return sent
-
-    def sort_particles(self):
-        """Put the own particles in the deposits' order (by cell, then id): memory locality for every kernel."""
-        P, dom = self.P, self.dom
-        n = P.n
-        if n < 2:
-            return
         if self.order.size < P.capacity:
             self.order = np.zeros(P.capacity, dtype=np.int64)
             self.mom = np.zeros((2, P.capacity))
-        cell_order(P.f, P.iv, n, self.geo, self.ints, dom.shape[0] - 1, dom.shape[1] - 1, self.order,
-                   self.cell_count)
-        perm = self.order[:n]
-        P.f[:, :n] = P.f[:, perm]
-        P.iv[:, :n] = P.iv[:, perm]
+        frame = (dom.shape[0] - 1, dom.shape[1] - 1)
+        n = P.n
+        sort = self.step_count % SORT_EVERY == 0
+        if sort:
+            cell_order(P.f, P.iv, n, self.geo, self.ints, *frame, self.order, self.cell_count)
+            permute_columns(P.f, self.order, n, np.empty(n))
+            permute_columns(P.iv, self.order, n, np.empty(n, dtype=np.int64))
+        T = self.timings
+        T.lap(S_P2G)                 # the order is stage I's; the copies' messages the halo's
+        self.ghost_plan, sent = exchange_ghosts(dom, P, self.geo, self.ints, self.bc, self.shp)
+        T.lap(S_HALO)
+        self.nt = nt = n + self.ghost_plan.ng
+        if self.order.size < nt:
+            self.order = np.zeros(P.capacity, dtype=np.int64)
+            self.mom = np.zeros((2, P.capacity))
+        if sort and nt == n:        # no copies: the sorted own particles are the order
+            self.order[:n] = np.arange(n)
+        else:
+            cell_order(P.f, P.iv, nt, self.geo, self.ints, *frame, self.order, self.cell_count)
+        T.lap(S_P2G)
+        self.arranged = True
+        return sent
 
     def grid_stage(self):
         """Stages I and II and the node derivatives, on the current particles (the scheme's grid part)."""
@@ -250,8 +257,7 @@ class Simulation:
     def advance(self, t_stop):
         """One step of the IP method (METHOD.md section 3)."""
         s, dom, P, T = self.setup, self.dom, self.P, self.timings
-        if self.step_count % SORT_EVERY == 0:
-            self.sort_particles()
+        self.arranged = False
         smax, nbad, max_div = self.grid_stage()
         dt = self.time_step(smax, nbad, max_div, t_stop)
         T.lap(S_RED)
@@ -312,6 +318,7 @@ class Simulation:
         self.ledger.record(self.step_count, self.t, dt, self.n_global, sums[L_MASS], sums[L_MZ], sums[L_MR],
                            sums[L_IE], sums[L_KE], low[0], low[1])
         T.lap(S_RED)
+        self.arranged = False        # the particles changed (update, splitting, migration, new cuts)
         self.rebalance()
         T.lap(S_BALANCE)
         T.end_step(self.step_count, self.P.n)

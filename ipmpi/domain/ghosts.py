@@ -18,7 +18,7 @@ copies by the same messages (``send_values``).
 import numpy as np
 from mpi4py import MPI
 
-from ..step.order import particle_span
+from ..step.order import touching
 from .migrate import buffer_rows
 
 
@@ -48,11 +48,11 @@ def exchange_ghosts(dom, P, geo, ints, bc, shp):
         if dom.dims[axis] == 1:
             continue
         nt = P.n + plan.ng
-        lo, hi = np.empty(nt, dtype=np.int64), np.empty(nt, dtype=np.int64)
-        particle_span(P.f, 0, nt, geo, ints, bc, shp, axis, lo, hi)
         c0, c1 = int(dom.cells[2 * axis]), int(dom.cells[2 * axis + 1])
         # the minus neighbour owns the nodes below c0, the plus neighbour those from c1 on
-        out = ((minus, plus, np.flatnonzero(lo < c0)), (plus, minus, np.flatnonzero(hi >= c1)))
+        to_minus, to_plus = np.empty(nt, dtype=np.int64), np.empty(nt, dtype=np.int64)
+        nm, npl = touching(P.f, nt, geo, ints, bc, shp, axis, c0, c1, to_minus, to_plus)
+        out = ((minus, plus, to_minus[:nm]), (plus, minus, to_plus[:npl]))
         for to, frm, idx in out:
             if to == MPI.PROC_NULL:
                 idx = idx[:0]
