@@ -51,7 +51,7 @@ def test_normals_on_one_and_three_ranks(tmp_path, warm_cache):
     for a, b in zip(one, three):
         assert np.array_equal(a["node_class"], b["node_class"])
         for k in ("normal_z", "normal_r"):
-            assert np.abs(a[k] - b[k]).max() < 1e-12
+            assert np.array_equal(a[k], b[k])         # bitwise (step/order.py)
     # the initial state: contact normals point from a (index 0) into b (index 1), toward the centre;
     # free normals out of the box (nodes within 2 h of a corner left out)
     g = one[0]

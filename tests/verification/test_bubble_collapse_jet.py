@@ -86,5 +86,4 @@ def test_results_do_not_depend_on_the_rank_count(tmp_path, warm_cache):
     oa, ob = np.argsort(a["id"]), np.argsort(b["id"])
     assert np.array_equal(a["id"][oa], b["id"][ob])
     for k in ("z", "r", "u", "v", "rho", "e", "p"):
-        scale = np.abs(a[k]).max()
-        np.testing.assert_allclose(b[k][ob], a[k][oa], rtol=0, atol=1e-10 * scale, err_msg=k)
+        np.testing.assert_array_equal(b[k][ob], a[k][oa], err_msg=k)     # bitwise (step/order.py)

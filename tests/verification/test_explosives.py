@@ -92,8 +92,7 @@ def test_the_planar_detonation_does_not_depend_on_the_rank_count(mader, tmp_path
         ob = np.argsort(pb["id"])
         assert np.array_equal(pa["id"][oa], pb["id"][ob])
         for k in ("z", "u", "rho", "e", "burn", "t_light"):
-            scale = np.abs(pa[k]).max()
-            np.testing.assert_allclose(pb[k][ob], pa[k][oa], rtol=0, atol=1e-10 * scale, err_msg=f"{k} {ranks}")
+            np.testing.assert_array_equal(pb[k][ob], pa[k][oa], err_msg=f"{k} {ranks}")
 
 
 @pytest.mark.parametrize("override, key, words", [
@@ -196,8 +195,7 @@ def test_the_gurney_sandwich_does_not_depend_on_the_rank_count(tmp_path, warm_ca
                                  tag="g")
     keys = ("z", "u", "rho", "e", "burn", "t_light")
     for ranks in (2, 3):
-        assert_id_matched(got[1], got[ranks], keys, 1e-10, label=str(ranks), select=lambda p: p["z"] > -0.5)
-        assert_id_matched(got[1], got[ranks], keys, 1e-4, label=f"{ranks} (all)")
+        assert_id_matched(got[1], got[ranks], keys, 0.0, label=str(ranks))       # bitwise (step/order.py)
 
 
 def test_the_symmetric_gurney_sandwich_drives_its_plates_to_the_gurney_velocity(tmp_path, warm_cache):

@@ -32,7 +32,9 @@ def test_a_mach_2_shock_makes_a_mach_stem_at_40_degrees_and_reflects_regularly_a
 def test_the_wedge_does_not_depend_on_the_rank_count(tmp_path, warm_cache):
     """mach_wedge to t = 0.2 (the shock on the wedge, the stem forming) on 1 and 3 ranks against 2, id-matched, to
     1e-9 of each field's largest value (measured 2026-12-18: 4e-10 of u in 2 of 90,855 particles, beside the
-    body; 1e-10, the issue's figure, is not met; the gas-core issue's bitwise sums are the cure)."""
+    body; 1e-10, the issue's figure, is not met).  A run with rigid bodies is not yet bitwise across rank counts (the
+    bodies' stages, README "Bitwise the same on any rank count"): 2e-13 of z on 73% of the particles, measured
+    2026-12-22 after the bitwise node sums."""
     got = last_snapshots_by_rank(tmp_path, ["mach_wedge", "--set", "run.t_end=0.2", "--set", "run.snapshots=1"],
                                  tag="w")
     for ranks in (1, 3):

@@ -14,8 +14,9 @@ ALPHA, Z_APEX = 21.0, 2.0103        # the scene's cone: half-angle, outer apex o
 
 @pytest.fixture(scope="module")
 def charge(tmp_path_factory, warm_cache):
+    # at h = 0.1, scaling/shaped_charge.py's quick size (12 s against the scene's 50 s; its table has both)
     out = tmp_path_factory.mktemp("shaped_charge") / "sc.h5"
-    run_ipmpi(["shaped_charge", "--out", out, "--quiet"], ranks=2, check=0)
+    run_ipmpi(["shaped_charge", "--out", out, "--quiet", "--set", "grid.h=0.1"], ranks=2, check=0)
     return out
 
 
@@ -41,7 +42,8 @@ def test_per_is_birkhoff_steady_state_for_a_constant_collapse_velocity():
 
 
 def test_the_jet_runs_to_the_end_and_its_tip_meets_per_within_what_the_method_achieves(charge):
-    """Measured 2026-12-18 at the scene's h = 0.05 on 2 ranks: exit 0 at 30 us; the tip (the foremost 2% of the
+    """Run at h = 0.1 (the figures at the scene's h = 0.05 are scaling/shaped_charge.py's).  Measured 2026-12-18 at
+    h = 0.05 on 2 ranks: exit 0 at 30 us; the tip (the foremost 2% of the
     jet's mass) at 0.665 cm/us, PER's largest V_j 0.530 from the elements' V0 (up to 0.15), delta and beta
     (31-35 deg): the tip 25% above it (20% at h = 0.1). The energy ledger within 0.05%; the smallest e of the
     run -4e-4 (1% of the detonation energy; the products' and the copper's e at the end >= 0). Bounds: the tip

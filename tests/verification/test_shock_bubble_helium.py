@@ -83,5 +83,4 @@ def test_results_do_not_depend_on_the_rank_count(tmp_path, warm_cache):
     assert np.array_equal(p1["id"][o1], p2["id"][o2])
     assert (p1["material"] == 1).sum() > 0
     for k in ("z", "r", "u", "v", "rho", "e", "p"):
-        scale = np.abs(p1[k]).max()
-        np.testing.assert_allclose(p2[k][o2], p1[k][o1], rtol=0, atol=1e-10 * scale, err_msg=k)
+        np.testing.assert_array_equal(p2[k][o2], p1[k][o1], err_msg=k)     # bitwise (step/order.py)

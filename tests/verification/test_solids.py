@@ -145,7 +145,7 @@ def test_the_rotation_terms_turn_the_stress_with_the_body_and_the_printed_signs_
 
 
 def test_the_piston_does_not_depend_on_the_rank_count(tmp_path, warm_cache):
-    """ep_piston on 1 and 2 ranks (the cut crosses both waves' paths), id-matched, to 1e-10 of each field."""
+    """ep_piston on 1 and 2 ranks (the cut crosses both waves' paths), id-matched, bitwise (step/order.py)."""
     outs = {}
     for ranks in (1, 2):
         outs[ranks] = tmp_path / f"ep{ranks}.h5"
@@ -154,8 +154,7 @@ def test_the_piston_does_not_depend_on_the_rank_count(tmp_path, warm_cache):
     oa, ob = np.argsort(pa["id"]), np.argsort(pb["id"])
     assert np.array_equal(pa["id"][oa], pb["id"][ob])
     for k in ("z", "u", "rho", "e", "szz", "srr", "eps_p"):
-        scale = np.abs(pa[k]).max()
-        np.testing.assert_allclose(pb[k][ob], pa[k][oa], rtol=0, atol=1e-10 * scale, err_msg=k)
+        np.testing.assert_array_equal(pb[k][ob], pa[k][oa], err_msg=k)
 
 
 JC_AS_VON_MISES = """strength = "johnson_cook"
@@ -271,8 +270,7 @@ def test_the_bar_with_shapes_does_not_depend_on_the_rank_count(bar_wall, tmp_pat
         ob = np.argsort(pb["id"])
         assert np.array_equal(pa["id"][oa], pb["id"][ob]), ranks
         for k in ("z", "r", "u", "v", "rho", "e", "szz", "srr", "szr", "eps_p", "lz", "lr"):
-            scale = np.abs(pa[k]).max()
-            np.testing.assert_allclose(pb[k][ob], pa[k][oa], rtol=0, atol=1e-10 * scale, err_msg=f"{k} {ranks}")
+            np.testing.assert_array_equal(pb[k][ob], pa[k][oa], err_msg=f"{k} {ranks}")
 
 
 @pytest.fixture(scope="module")
@@ -308,7 +306,7 @@ def test_the_taylor_bar_does_not_depend_on_the_rank_count(tmp_path, warm_cache, 
                                             "--set", f"numerics.force=\"{force}\""], tag="tb")
     for ranks in (2, 3):
         assert_id_matched(got[1], got[ranks], ("z", "r", "u", "v", "rho", "e", "szz", "srr", "szr", "eps_p",
-                                               "temperature", "lz", "lr"), 1e-10, label=str(ranks))
+                                               "temperature", "lz", "lr"), 0.0, label=str(ranks))
 
 
 def test_the_compatible_stress_force_conserves_energy_to_round_off(tmp_path, warm_cache):

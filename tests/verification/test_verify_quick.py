@@ -52,21 +52,15 @@ def test_every_case_every_size_both_rank_counts_ends_cleanly(quick):
 
 
 def test_one_and_two_ranks_agree(quick):
-    """The same run on 1 and 2 ranks: the errors agree (a different summation order only)."""
+    """The same run on 1 and 2 ranks: the same steps and the same errors, bit for bit (step/order.py; Leblanc,
+    which amplifies round-off, once differed by 5% here)."""
     _, _, all_rows = quick
     by = {(r["case"], r["cells"], r["ranks"]): r for r in all_rows}
     for (case, cells, ranks), r in by.items():
         if ranks == 2:
             one = by[(case, cells, 1)]
-            if case == "leblanc":
-                # Leblanc amplifies round-off: a 1e-14 change of the initial density moves it more than
-                # the rank count does (README); measured 1.3% at 360 and 720 cells
-                assert r["steps"] == pytest.approx(one["steps"], rel=0.02), (case, cells)
-                assert r["L1_rho"] == pytest.approx(one["L1_rho"], rel=0.05), (case, cells)
-                continue
-            # everywhere else only the summation order differs
             assert r["steps"] == one["steps"], (case, cells)
-            assert r["L1_rho"] == pytest.approx(one["L1_rho"], rel=1e-8), (case, cells, r["L1_rho"], one["L1_rho"])
+            assert r["L1_rho"] == one["L1_rho"], (case, cells, r["L1_rho"], one["L1_rho"])
 
 
 # (case, cells, key, bound, measured on 1 rank): key must be <= bound; "abs:key" bounds |key|;
