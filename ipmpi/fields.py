@@ -170,6 +170,6 @@ class Layout:
         return (P.f if self.by_name[name].kind == FLOAT else P.iv)[self.row[name], :n]
 
     def bytes_per_particle(self):
-        """Bytes a particle costs: two float buffers, the int rows, pressure and sound speed,
-        the migration mark."""
-        return 8 * (2 * self.nf + self.ni + 2) + 1
+        """Bytes a particle costs: two float buffers, the int rows, pressure and sound speed, the deposits' order
+        and the compatible form's momentum (Simulation.arrange), the migration mark."""
+        return 8 * (2 * self.nf + self.ni + 2 + 3) + 1

@@ -279,6 +279,15 @@ def main():
     c2 = max((run(cargs, 2) for _ in range(a.repeat)), key=lambda r: r["rate_per_rank"])
     out["compatible_rate_1rank_per_core"] = c1["rate_per_rank"]
     out["compatible_rate_2ranks_per_core"] = c2["rate_per_rank"]
+    # a small scene (issue 15 part 3): the same deck at 5,000 particles, 300 steps, on 2 ranks; its time per step
+    # beyond what its particles cost at the large run's per-particle rate is the per-step fixed cost
+    sargs, ns = deck_args(5000, 300, str(tmp / "small5k.h5"))
+    run(sargs, 2)
+    s2 = max((run(sargs, 2) for _ in range(a.repeat)), key=lambda r: r["rate_per_rank"])
+    out["small_particles"] = ns
+    out["small_rate_2ranks_per_core"] = s2["rate_per_rank"]
+    out["small_step_seconds_2ranks"] = (ns / 2) / s2["rate_per_rank"]
+    out["fixed_step_seconds_2ranks"] = (ns / 2) / s2["rate_per_rank"] - (ns / 2) / out["rate_2ranks_per_core"]
     two_material(a, tmp, out)
     solid(a, tmp, out)
     explosive(a, tmp, out)
@@ -305,6 +314,10 @@ def main():
     print(f"parallel efficiency 1 -> 2 ranks   {100 * out['efficiency_1_to_2']:.1f} %")
     print(f"compatible force (Sedov scenes)    {out['compatible_rate_1rank_per_core']:.3e} on 1 rank, "
           f"{out['compatible_rate_2ranks_per_core']:.3e} per core on 2 ranks")
+    print(f"small scene, 2 ranks               {out['small_rate_2ranks_per_core']:.3e} per core at "
+          f"{out['small_particles']} particles ({1e6 * out['small_step_seconds_2ranks']:.0f} us per step, of which "
+          f"{1e6 * out['fixed_step_seconds_2ranks']:.0f} us beyond its particles' cost at the large run's rate: the "
+          f"per-step fixed cost)")
     print_two_material(out, a)
     print_solid(out, a)
     print_explosive(out, a)

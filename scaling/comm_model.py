@@ -15,9 +15,11 @@ Model (G = the engine's ghost width in nodes, even cuts):
 - halo bytes per rank per step = c_h * E_h, E_h = sum over the faces that
   have a neighbour of the face length in nodes (the local node width across
   the face, ghosts included).  Each face sends about G + 1/2 node lines of
-  the reverse exchange (7 accumulators + the mask) and of the forward
-  exchange (6 node fields), 8 bytes each:
-  c_h(theory) = (G + 1/2) * 14 * 8 B per edge node (504 B for G = 4).
+  the forward exchange (6 node fields, 8 bytes each) and, at one particle
+  per cell, half a copy of a particle per edge node (domain/ghosts.py: the
+  particles of the last cell before the plus neighbour touch its first
+  node; NB float64 each):
+  c_h(theory) = (G + 1/2) * 6 * 8 + NB * 8 / 2 B per edge node (312 B for G = 5).
 - migration bytes per rank per step = c_m * E_c * phi, E_c = sum over the
   faces of the edge length in cells, phi = particles leaving through a face
   per edge cell per step (the particle flux: particles per cell times
@@ -45,11 +47,11 @@ from scaling_common import NOISE_NOTE, ROOT, block_dims, cores, launch  # noqa: 
 
 from ipmpi.domain.decomposition import MIN_CELLS  # noqa: E402
 from ipmpi.fields import Layout  # noqa: E402
-from ipmpi.step import G, N_ACC, N_NODE  # noqa: E402
+from ipmpi.step import G, N_NODE  # noqa: E402
 
-HALO_FIELDS = N_ACC + 1 + N_NODE        # reverse: the accumulators + the mask; forward: the node fields
-C_H_THEORY = (G + 0.5) * HALO_FIELDS * 8
+HALO_FIELDS = N_NODE                    # the forward exchange's node fields (no reverse exchange: domain/ghosts.py)
 NB = Layout().nf + 2 * Layout().ni       # the gas layout (fields.py)
+C_H_THEORY = (G + 0.5) * HALO_FIELDS * 8 + NB * 8 / 2     # + half a particle copy per edge node
 C_M_THEORY = NB * 8                     # migration buffer rows: the float fields, the id as two halves, the material
 U, V = 0.6, 0.3
 
@@ -257,7 +259,7 @@ def write(rows, fitted, proj, pmeta, a):
                  f"{r['crossings_per_step']:.1f}, {r['kinematic_crossings_per_step']:.1f} | "
                  f"{r['migration_B_mean'] * r['ranks']:.0f} | {fitted['c_m'] * r['crossings_per_step']:.0f} |")
     L += ["", "Fit (least squares through the origin):", "",
-          f"- halo: c_h = {fitted['c_h']:.1f} B per edge node per step (theory (G + 1/2) x {HALO_FIELDS} fields x 8 B = "
+          f"- halo: c_h = {fitted['c_h']:.1f} B per edge node per step (theory (G + 1/2) x {HALO_FIELDS} fields x 8 B + {NB} x 8 B / 2 = "
           f"{C_H_THEORY:.0f}; G = {G}); largest relative deviation {100 * fitted['c_h_max_rel_error']:.1f} %",
           f"- migration: c_m = {fitted['c_m']:.1f} B per migrated particle (theory {NB} x 8 B = {C_M_THEORY}); "
           f"largest relative deviation {100 * fitted['c_m_max_rel_error']:.1f} %",

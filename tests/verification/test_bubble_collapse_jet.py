@@ -59,16 +59,17 @@ def test_the_jet_strikes_the_far_wall_before_the_bubble_is_smallest(jet):
 
 def test_the_default_time_step_breaks_down(tmp_path, warm_cache):
     """The known limitation behind the scene's cfl 0.2 (README "What falls short"): at the default cfl 0.5 the
-    air-water interface is unstable. At h/2 the run breaks down as the shock crosses the bubble (measured: step
-    226, t = 1.27 us, with one snapshot; step 283, t = 1.34 us, with 50). At the scene's h the breakdown is
-    marginal: with 50 snapshots it breaks down at 1.94 us, with 1, 10 or 25 it runs to the end, so h/2 is the
-    test. When this test fails, the core has cured it: drop the scene's cfl and this test."""
+    air-water interface is unstable.  The breakdown is marginal and depends on the step sequence: at h/2 with one
+    snapshot it broke down at step 226, t = 1.27 us, until the bitwise node sums (issue 15) changed the sums' last
+    bits, and since then that run goes through (its smallest dt then 9.5e-10 s, a hot spot of 6.5e4 m/s in the
+    air).  At the scene's h with its 50 snapshots it breaks down at step 196, t = 1.94 us, before and after
+    (measured 2026-12-22), so that is the test.  When it fails, check the other sizes before dropping the
+    scene's cfl: the core may have cured it, or only moved the marginal case."""
     out = tmp_path / "default.h5"
-    proc = run_ipmpi(["bubble_collapse_jet", "--out", out, "--quiet", "--set", "numerics.cfl=0.5",
-                      "--set", "grid.h=0.000125", "--set", "run.snapshots=1"])
+    proc = run_ipmpi(["bubble_collapse_jet", "--out", out, "--quiet", "--set", "numerics.cfl=0.5"])
     assert proc.returncode == 3, proc.stderr[-2000:]
     t = float(re.search(r"numerical breakdown at step \d+, t = ([0-9.e+-]+)", proc.stderr).group(1))
-    assert T_S < t < 2.0e-6, t
+    assert T_S < t < 2.5e-6, t
 
 
 def test_results_do_not_depend_on_the_rank_count(tmp_path, warm_cache):

@@ -52,15 +52,16 @@ def test_every_case_every_size_both_rank_counts_ends_cleanly(quick):
 
 
 def test_one_and_two_ranks_agree(quick):
-    """The same run on 1 and 2 ranks: the same steps and the same errors, bit for bit (step/order.py; Leblanc,
-    which amplifies round-off, once differed by 5% here)."""
+    """The same run on 1 and 2 ranks: the same steps, and the same errors to 1e-13 (the runs are bitwise equal,
+    step/order.py; the measure's own sum over the particles in the file's order, which is the ranks', differs in
+    the last bit).  Leblanc, which amplifies round-off, once differed by 5% here."""
     _, _, all_rows = quick
     by = {(r["case"], r["cells"], r["ranks"]): r for r in all_rows}
     for (case, cells, ranks), r in by.items():
         if ranks == 2:
             one = by[(case, cells, 1)]
             assert r["steps"] == one["steps"], (case, cells)
-            assert r["L1_rho"] == one["L1_rho"], (case, cells, r["L1_rho"], one["L1_rho"])
+            assert r["L1_rho"] == pytest.approx(one["L1_rho"], rel=1e-13), (case, cells, r["L1_rho"], one["L1_rho"])
 
 
 # (case, cells, key, bound, measured on 1 rank): key must be <= bound; "abs:key" bounds |key|;
