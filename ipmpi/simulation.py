@@ -163,16 +163,14 @@ class Simulation:
     # ------------------------------------------------------------ stages
     def arrange(self):
         """The own particles sorted by the deposits' order every SORT_EVERY steps (by cell, then id: memory
-        locality for every kernel), the neighbours' copies of the particles that touch this rank's nodes after them (domain/ghosts.py), and the
-        global order of all of them for the deposits (step/order.py).  Once per state of the particles: a retried
-        grid stage (the |divV| dt limit) reuses it (``arranged``, cleared when the particles change).  Returns the
-        bytes sent."""
+        locality for every kernel), after them the neighbours' copies of the particles that touch this rank's
+        nodes (domain/ghosts.py), and the global order of all of them for the deposits (step/order.py).  Once per
+        state of the particles: a retried grid stage (the |divV| dt limit) reuses it (``arranged``, cleared when
+        the particles change).  Returns the bytes sent."""
         if self.arranged:
             return 0
         P, dom = self.P, self.dom
-        if self.order.size < P.capacity:
-            self.order = np.zeros(P.capacity, dtype=np.int64)
-            self.mom = np.zeros((2, P.capacity))
+        self._per_particle_scratch()
         frame = (dom.shape[0] - 1, dom.shape[1] - 1)
         n = P.n
         sort = self.step_count % SORT_EVERY == 0
@@ -185,9 +183,7 @@ class Simulation:
         self.ghost_plan, sent = exchange_ghosts(dom, P, self.geo, self.ints, self.bc, self.shp)
         T.lap(S_HALO)
         self.nt = nt = n + self.ghost_plan.ng
-        if self.order.size < nt:
-            self.order = np.zeros(P.capacity, dtype=np.int64)
-            self.mom = np.zeros((2, P.capacity))
+        self._per_particle_scratch()           # the copies may have grown the particle arrays
         if sort and nt == n:        # no copies: the sorted own particles are the order
             self.order[:n] = np.arange(n)
         else:
@@ -195,6 +191,12 @@ class Simulation:
         T.lap(S_P2G)
         self.arranged = True
         return sent
+
+    def _per_particle_scratch(self):
+        """The deposits' order and the compatible form's momentum, one column per particle of P's capacity."""
+        if self.order.size < self.P.capacity:
+            self.order = np.zeros(self.P.capacity, dtype=np.int64)
+            self.mom = np.zeros((2, self.P.capacity))
 
     def grid_stage(self):
         """Stages I and II and the node derivatives, on the current particles (the scheme's grid part)."""

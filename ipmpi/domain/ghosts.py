@@ -19,7 +19,7 @@ import numpy as np
 from mpi4py import MPI
 
 from ..step.order import touching
-from .migrate import buffer_rows
+from .migrate import append, buffer_rows
 
 
 GHOST_TAG = 71       # the copies' messages (probed for their size)
@@ -71,8 +71,7 @@ def exchange_ghosts(dom, P, geo, ints, bc, shp):
             sent += buf.nbytes if to != MPI.PROC_NULL else 0
             at = P.n + plan.ng
             grow(P, at + cnt)
-            P.f[:, at:at + cnt] = recv[:nf]
-            P.iv[:, at:at + cnt] = (recv[nf::2].astype(np.int64) << 32) | recv[nf + 1::2].astype(np.int64)
+            append(P.f, P.iv, at, recv, cnt)          # the migration buffer's layout (migrate.buffer_rows)
             plan.passes.append((to, frm, idx, slice(at, at + cnt)))
             plan.ng += cnt
     return plan, sent
