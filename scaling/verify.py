@@ -101,7 +101,10 @@ def verify(cases, quick=False, ranks=1, stability_ranks=(1, 2), launcher="mpirun
                 continue
             t0 = time.time()
             n = (sizes or {}).get(name) or (case.quick if quick else case.default)
-            rows, every = run_case(case, n, ranks, stability_ranks, tmp, launcher, jobs)
+            # quick mode (the test suite) runs the other rank counts at the two smallest sizes only: the runs
+            # are bitwise the same on any rank count (tests/mpi/test_ranks.py), so larger ones add only time
+            rows, every = run_case(case, n, ranks, stability_ranks, tmp, launcher, jobs,
+                                   other_sizes=n[:2] if quick else None)
             results[name], all_rows = rows, all_rows + every
             write_csv(outdir / f"{name}.csv", every)
             pl = peer_lines(case) if peers else []

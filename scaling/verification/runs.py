@@ -86,9 +86,11 @@ def run_one(case, cells, ranks, workdir, launcher="mpirun", env=None):
     return row
 
 
-def run_case(case, sizes, ranks, stability_ranks, workdir, launcher="mpirun", jobs=1):
-    """All runs of one case; returns (rows of `ranks`, all rows)."""
-    todo = [(n, r) for r in sorted(set([ranks] + list(stability_ranks))) for n in sizes]
+def run_case(case, sizes, ranks, stability_ranks, workdir, launcher="mpirun", jobs=1, other_sizes=None):
+    """All runs of one case; returns (rows of `ranks`, all rows).  The other rank counts of `stability_ranks`
+    run at `other_sizes` (default: every size)."""
+    other = list(sizes if other_sizes is None else other_sizes)
+    todo = [(n, r) for r in sorted(set([ranks] + list(stability_ranks))) for n in (sizes if r == ranks else other)]
     if jobs > 1:
         with ThreadPoolExecutor(jobs) as pool:
             rows = list(pool.map(lambda nr: run_one(case, nr[0], nr[1], workdir, launcher), todo))

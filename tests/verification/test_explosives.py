@@ -79,20 +79,12 @@ def test_the_seed_force_loses_the_detonations_energy(mader):
     assert E[-1] / E[0] - 1.0 < -0.01 and m["peak_ratio"] < 0.9 and m["plateau_error"] < -0.01, (E[-1] / E[0], m)
 
 
-def test_the_planar_detonation_does_not_depend_on_the_rank_count(mader, tmp_path):
-    """1 and 3 ranks against the scene's 2 at 5.21 us, id-matched, to 1e-10 of each field.  (At 6.25 us, as the
-    front meets the far wall, 3 ranks differ from 2 by 2e-10 of u: the round-off of the sums' order, grown by the
-    compatible form's scatter, which the gas-core issue's bitwise sums will remove.)"""
-    _, _, pa = read_snapshot(mader["scene"], -2)
-    oa = np.argsort(pa["id"])
-    for ranks in (1, 3):
-        out = tmp_path / f"pd{ranks}.h5"
-        run_ipmpi(["planar_detonation", "--out", out, "--quiet"], ranks=ranks, check=0)
-        _, _, pb = read_snapshot(out, -2)
-        ob = np.argsort(pb["id"])
-        assert np.array_equal(pa["id"][oa], pb["id"][ob])
-        for k in ("z", "u", "rho", "e", "burn", "t_light"):
-            np.testing.assert_array_equal(pb[k][ob], pa[k][oa], err_msg=f"{k} {ranks}")
+def test_the_planar_detonation_does_not_depend_on_the_rank_count(tmp_path, warm_cache):
+    """1 and 3 ranks to 3.5 us (the front past the middle, the lighting, the burn and the Taylor wave), id-matched,
+    bit for bit (step/order.py).  2 ranks are the scene's own runs above."""
+    got = last_snapshots_by_rank(tmp_path, ["planar_detonation", "--set", "run.t_end=3.5", "--set", "run.snapshots=1"],
+                                 ranks=(1, 3), tag="pd")
+    assert_id_matched(got[1], got[3], ("z", "u", "rho", "e", "burn", "t_light"), 0.0, label="3")
 
 
 @pytest.mark.parametrize("override, key, words", [
@@ -187,10 +179,7 @@ def test_the_front_detector_follows_the_detonation(mader, tmp_path):
 
 def test_the_gurney_sandwich_does_not_depend_on_the_rank_count(tmp_path, warm_cache):
     """gurney_sandwich to 4 us (the detonation through, the plate moving; JWL, Mie-Gruneisen, the outflow) on 1, 2
-    and 3 ranks, id-matched: to 1e-10 of each field's largest value for every particle ahead of z = -0.5 (the
-    plate, the products driving it; measured 2026-12-18: 2e-11), and to 1e-4 in the products' front expanding
-    into the vacuum behind (measured: 2.3e-5 of u, the round-off of the sums' order grown in the few particles
-    of the rarefied front; the gas-core issue's bitwise sums are the cure)."""
+    and 3 ranks, id-matched, bit for bit (step/order.py)."""
     got = last_snapshots_by_rank(tmp_path, ["gurney_sandwich", "--set", "run.t_end=4.0", "--set", "run.snapshots=1"],
                                  tag="g")
     keys = ("z", "u", "rho", "e", "burn", "t_light")
