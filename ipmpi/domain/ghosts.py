@@ -19,14 +19,17 @@ import numpy as np
 from mpi4py import MPI
 
 from ..step.order import touching
+from .messages import swap_probed, swap_sized
 from .migrate import append, buffer_rows
 
 
-GHOST_TAG = 71       # the copies' messages (probed for their size)
+GHOST_TAG = 71       # the copies' messages (and 72; probed for their size)
+VALUES_TAG = 75      # the copies' values (and 76)
 
 
 class GhostPlan:
-    """The copies of one exchange: per pass (axis, direction) the local indices sent and the slice received."""
+    """The copies of one exchange: per pass (axis, direction) the local indices sent and the slice received;
+    the passes of an axis in pairs, to the minus neighbour first."""
 
     def __init__(self):
         self.passes = []          # (to, frm, sent indices, received slice)
@@ -52,23 +55,20 @@ def exchange_ghosts(dom, P, geo, ints, bc, shp):
         # the minus neighbour owns the nodes below c0, the plus neighbour those from c1 on
         to_minus, to_plus = np.empty(nt, dtype=np.int64), np.empty(nt, dtype=np.int64)
         nm, npl = touching(P.f, nt, geo, ints, bc, shp, axis, c0, c1, to_minus, to_plus)
-        out = ((minus, plus, to_minus[:nm]), (plus, minus, to_plus[:npl]))
-        for to, frm, idx in out:
+        bufs = []
+        for to, idx in ((minus, to_minus[:nm]), (plus, to_plus[:npl])):
             if to == MPI.PROC_NULL:
                 idx = idx[:0]
             buf = np.empty((NB, idx.size))
             buf[:nf] = P.f[:, idx]
             buf[nf::2] = P.iv[:, idx] >> 32
             buf[nf + 1::2] = P.iv[:, idx] & 0xFFFFFFFF
-            # one message each way: its size is probed (a rank with no neighbour there gets count 0)
-            req = dom.cart.Isend(buf, dest=to, tag=GHOST_TAG)
-            status = MPI.Status()
-            dom.cart.Probe(source=frm, tag=GHOST_TAG, status=status)
-            cnt = status.Get_count(MPI.DOUBLE) // NB if frm != MPI.PROC_NULL else 0
-            recv = np.empty((NB, cnt))
-            dom.cart.Recv(recv, source=frm, tag=GHOST_TAG)
-            req.Wait()
+            bufs.append((to, idx, buf))
             sent += buf.nbytes if to != MPI.PROC_NULL else 0
+        # one message each way, both at once, their sizes probed (messages.py)
+        from_plus, from_minus = swap_probed(dom.cart, bufs[0][2], bufs[1][2], minus, plus, GHOST_TAG)
+        for (to, idx, _), frm, recv in ((bufs[0], plus, from_plus), (bufs[1], minus, from_minus)):
+            cnt = recv.shape[1]
             at = P.n + plan.ng
             grow(P, at + cnt)
             append(P.f, P.iv, at, recv, cnt)          # the migration buffer's layout (migrate.buffer_rows)
@@ -91,10 +91,13 @@ def send_values(dom, plan, a):
     """a[:, k] for the copies: each owner's values of the particles it sent, by the plan's messages in their
     order (a: float64 rows of shape (m, >= P.n + ng)).  Returns the bytes sent."""
     sent = 0
-    for to, frm, idx, sl in plan.passes:
-        buf = np.ascontiguousarray(a[:, idx])
-        recv = np.empty((a.shape[0], sl.stop - sl.start))
-        dom.cart.Sendrecv(buf, dest=to, recvbuf=recv, source=frm)
-        sent += buf.nbytes if to != MPI.PROC_NULL else 0
-        a[:, sl] = recv
+    for (minus, plus, to_m, from_p), (_, _, to_p, from_m) in zip(plan.passes[0::2], plan.passes[1::2]):
+        # one axis: its two passes (to the minus and to the plus neighbour) at once (messages.py)
+        bm, bp = np.ascontiguousarray(a[:, to_m]), np.ascontiguousarray(a[:, to_p])
+        rp = np.empty((a.shape[0], from_p.stop - from_p.start))
+        rm = np.empty((a.shape[0], from_m.stop - from_m.start))
+        swap_sized(dom.cart, bm, bp, rp, rm, minus, plus, VALUES_TAG)
+        sent += (bm.nbytes if minus != MPI.PROC_NULL else 0) + (bp.nbytes if plus != MPI.PROC_NULL else 0)
+        a[:, from_p] = rp
+        a[:, from_m] = rm
     return sent

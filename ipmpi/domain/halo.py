@@ -11,6 +11,9 @@ from mpi4py import MPI
 
 from ..step import G
 from ..step.nodes import fill_boundary_ghosts
+from .messages import swap_sized
+
+HALO_TAG = 73       # the node values' messages (and 74)
 
 
 def forward_exchange(dom, nodes, bc, odd=-1):
@@ -21,22 +24,21 @@ def forward_exchange(dom, nodes, bc, odd=-1):
     for axis, (minus, plus), n_own, lo_side, hi_side, (blo, bhi) in (
             (0, (dom.zm, dom.zp), dom.ncz, dom.at_zlo, dom.at_zhi, (bc[0], bc[1])),
             (1, (dom.rm, dom.rp), dom.ncr, dom.at_rlo, dom.at_rhi, (bc[2], bc[3]))):
-        A = np.moveaxis(nodes, axis, 0)
         if dom.dims[axis] > 1:
             hi = G + n_own
-            # to the minus neighbour: my first G + 1 nodes become its nodes hi .. hi + G
-            send = np.ascontiguousarray(A[G:2 * G + 1])
-            recv = np.empty_like(np.ascontiguousarray(A[hi:hi + G + 1]))
-            dom.cart.Sendrecv(send, dest=minus, recvbuf=recv, source=plus)
-            sent += send.nbytes if minus != MPI.PROC_NULL else 0
+
+            def rows(a, b):          # node rows a .. b - 1 along this axis
+                return nodes[a:b] if axis == 0 else nodes[:, a:b]
+            # my first G + 1 nodes become the minus neighbour's nodes hi .. hi + G; my last G own nodes the plus
+            # neighbour's ghosts 0 .. G - 1
+            to_minus, to_plus = np.ascontiguousarray(rows(G, 2 * G + 1)), np.ascontiguousarray(rows(hi - G, hi))
+            from_plus, from_minus = np.empty(to_minus.shape), np.empty(to_plus.shape)
+            swap_sized(dom.cart, to_minus, to_plus, from_plus, from_minus, minus, plus, HALO_TAG)
+            sent += (to_minus.nbytes if minus != MPI.PROC_NULL else 0) + (to_plus.nbytes if plus != MPI.PROC_NULL else 0)
             if plus != MPI.PROC_NULL:
-                A[hi:hi + G + 1] = recv
-            send = np.ascontiguousarray(A[hi - G:hi])
-            recv = np.empty_like(np.ascontiguousarray(A[0:G]))
-            dom.cart.Sendrecv(send, dest=plus, recvbuf=recv, source=minus)
-            sent += send.nbytes if plus != MPI.PROC_NULL else 0
+                rows(hi, hi + G + 1)[...] = from_plus
             if minus != MPI.PROC_NULL:
-                A[0:G] = recv
+                rows(0, G)[...] = from_minus
         # a grid narrower than the ghost layer mirrors ghosts into ghosts: repeat until settled
         for _ in range(1 if n_own >= G or not (lo_side and hi_side) else G):
             if lo_side:

@@ -13,8 +13,10 @@ from numba import njit
 
 from ..fields import F_R, F_Z, I_ID
 from .decomposition import particle_cells
+from .messages import swap_probed
 
 STAY, TO_MINUS, TO_PLUS = 0, 1, 2
+MIGRATE_TAG = 77     # the migrants' messages (and 78; probed for their size)
 
 
 @njit(cache=True)
@@ -121,15 +123,9 @@ def migrate(dom, P, setup, dest):
             out[code] = buf
         if nm or npl:
             P.n = compact(P.f, P.iv, P.n, dest)
-        # counts first, then the particles, both directions
-        incoming = []
-        for code, to, frm in ((TO_MINUS, minus, plus), (TO_PLUS, plus, minus)):
-            cnt = dom.cart.sendrecv(out[code].shape[1], dest=to, source=frm)
-            cnt = 0 if cnt is None else cnt
-            recv = np.empty((buffer_rows(P), cnt))
-            dom.cart.Sendrecv(np.ascontiguousarray(out[code]), dest=to, recvbuf=recv, source=frm)
-            sent += out[code].nbytes
-            incoming.append(recv)
+        # one message each way, both at once, their sizes probed (messages.py)
+        incoming = swap_probed(dom.cart, out[TO_MINUS], out[TO_PLUS], minus, plus, MIGRATE_TAG)
+        sent += out[TO_MINUS].nbytes + out[TO_PLUS].nbytes
         total = P.n + sum(b.shape[1] for b in incoming)
         P.reserve(total)
         if dest.size < P.capacity:
