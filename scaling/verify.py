@@ -72,6 +72,8 @@ Stability (issue 3 item 5): every case at every resolution also runs on each ran
 recorded with its message and reported, never hidden.
 """
 import argparse
+import atexit
+import shutil
 import sys
 import tempfile
 import time
@@ -80,7 +82,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 from verification import RESULTS, WC_REFERENCE  # noqa: E402
-from verification.cases import CASES  # noqa: E402
+from verification.cases import CASES, contract_defaults  # noqa: E402
 from verification.pictures import peer_lines, plot_case  # noqa: E402
 from verification.report import speed_targets, write_summary  # noqa: E402
 from verification.runs import make_reference, run_case  # noqa: E402
@@ -150,14 +152,22 @@ def main(argv=None):
     ap.add_argument("--outdir", default=str(RESULTS))
     ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                     help="a deck override every run gets, e.g. --set numerics.sensor=true (repeatable)")
+    ap.add_argument("--contract-defaults", action="store_true",
+                    help="run each deck without its [numerics] table and its regions' ppc: CONTRACT.md's defaults, "
+                         "what a user who does not tune gets (scaling/defaults_table.py)")
     ap.add_argument("--no-peers", action="store_true", help="leave the Godunov and pyro2 lines out")
     ap.add_argument("--make-reference", action="store_true", help="(re)make the Woodward-Colella reference run")
     ap.add_argument("--reference-cells", type=int, default=6400)
     ap.add_argument("--resummarize", action="store_true",
                     help="redraw the pictures and summary.md from the CSVs in --outdir, without running ipmpi")
     a = ap.parse_args(argv)
+    stripped = tempfile.mkdtemp(prefix="ipmpi_defaults_") if a.contract_defaults else None
+    if stripped:
+        atexit.register(shutil.rmtree, stripped, True)
     for case in CASES.values():
         case.extra = list(a.set)
+        if stripped:
+            case.deck = contract_defaults(case.deck, stripped)
     if a.resummarize:
         resummarize(a.cases, a.outdir, a.ranks, a.stability_ranks, a.quick, peers=not a.no_peers)
         return 0

@@ -3,7 +3,9 @@
 The table CASES is the one list of cases; scaling/verify.py's docstring says what each one is and what
 its measures mean.  Quasi-1D cases run in a strip STRIP_CELLS cells across (Case.overrides).
 """
+import re
 import tomllib
+from pathlib import Path
 
 from ipmpi.deck import locate
 
@@ -56,6 +58,23 @@ class Case:
 
 def _scene(name):
     return name
+
+
+def contract_defaults(deck, outdir):
+    """A copy of `deck` in `outdir` without its [numerics] table and its regions' ppc: the run a user gets who
+    writes the physics and takes CONTRACT.md's numerics defaults (verify.py --contract-defaults)."""
+    src = Path(locate(deck))
+    keep, skip = [], False
+    for line in src.read_text().splitlines():
+        s = line.split("#")[0].strip()
+        if s.startswith("["):
+            skip = s == "[numerics]"
+        if skip or re.match(r"ppc\s*=", s):
+            continue
+        keep.append(line)
+    out = Path(outdir) / src.name
+    out.write_text("\n".join(keep) + "\n")
+    return str(out)
 
 
 CASES = {c.name: c for c in [

@@ -183,3 +183,19 @@ def test_the_plateau_measures_score_the_exact_solution_0_and_see_a_blip():
     assert max(m.values()) < 1e-12
     parts["p"] = np.where(np.abs(x - 0.685) < 0.005, 1.1 * p, p)        # a 10% blip at the contact (0.6854)
     assert plateau_measures(parts, x, 0.2, 0.0025, ref, sol)["plateau_dp"] == pytest.approx(0.1)
+
+
+def test_contract_defaults_strip_the_numerics_and_the_ppc_and_nothing_else(tmp_path):
+    """verify.py --contract-defaults (scaling/defaults_table.py): the deck as a user writes it who takes CONTRACT.md's
+    numerics - no [numerics] table, no region's ppc - and every other key as shipped."""
+    import tomllib
+    from verification.cases import CASES, contract_defaults
+    for name in ("sod", "sedov_cylindrical", "lax"):
+        case = CASES[name]
+        full = case.raw()
+        with open(contract_defaults(case.deck, tmp_path), "rb") as fh:
+            bare = tomllib.load(fh)
+        assert "numerics" not in bare and all("ppc" not in r for r in bare["regions"])
+        assert {k: v for k, v in full.items() if k != "numerics"} == {
+            **bare, "regions": [{**b, **({"ppc": f["ppc"]} if "ppc" in f else {})}
+                                for b, f in zip(bare["regions"], full["regions"])]}
