@@ -161,10 +161,11 @@ def test_a_second_run_on_the_same_output_is_refused(tmp_path, warm_cache):
     assert second.returncode == 2, second.stderr
     _one_message(second.stderr)
     assert "another run" in second.stderr and str(os.uname().nodename) in second.stderr
+    first.send_signal(signal.SIGTERM)      # the first run, undisturbed, stops cleanly and frees its lock
     first.communicate(timeout=300)
     assert first.returncode == 0
     with h5py.File(out, "r") as f:
-        assert f.attrs["status"] == "done" and "Sod" in f.attrs["title"]
+        assert f.attrs["status"] == "stopped" and "Sod" in f.attrs["title"]
     assert not Path(str(out) + ".lock").exists()
 
 

@@ -102,13 +102,23 @@ def _checkpoint_of(stderr):
     return m.group(1), m.group(2).split()
 
 
+STOP_BASE = ["sod", "--set", "grid.h=0.001", "--set", "run.snapshots=1", "--set", "run.progress_every=0"]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory, warm_cache):
+    """The run the stopped and resumed ones must end equal to (one for the three ways to stop)."""
+    full = tmp_path_factory.mktemp("uninterrupted") / "full.h5"
+    run_ipmpi(STOP_BASE + ["--quiet", "--out", full], ranks=2, check=0)
+    return full
+
+
 @pytest.mark.parametrize("how", ["SIGTERM to one rank", "SIGUSR1 to mpirun", "--walltime"])
-def test_clean_stop_writes_a_checkpoint_and_resume_finishes_the_run(tmp_path, warm_cache, how):
+def test_clean_stop_writes_a_checkpoint_and_resume_finishes_the_run(tmp_path, uninterrupted, how):
     """Every rank stops at the same step, the checkpoint is complete, and resuming
     with the printed command ends with the result of an uninterrupted run."""
-    base = ["sod", "--set", "grid.h=0.001", "--set", "run.snapshots=1", "--set", "run.progress_every=0"]
-    full, out = tmp_path / "full.h5", tmp_path / "stop.h5"
-    run_ipmpi(base + ["--quiet", "--out", full], ranks=2, check=0)
+    base = STOP_BASE
+    full, out = uninterrupted, tmp_path / "stop.h5"
     lines = []
     if how == "--walltime":
         proc = start_ipmpi(base + ["--out", out, "--walltime", "00:00:01"], 2)
