@@ -253,7 +253,7 @@ def grid_to_particle_update(f, f_new, mat, e_min, n, pres, sound, d, nodes, geo,
                         uz += w * sgz * U
                         vr += w * sgr * V
                         Kt += w * 0.5 * (U * U + V * V)
-                    else:
+                    elif smooth:        # the node velocities are read on a smoothing step only (smoothed_start)
                         wg = w
                         if chi is not None and gate & GATE_SMOOTHING:    # chi = 1 at contact, separated nodes
                             wg *= chi[ia, jb]
