@@ -43,8 +43,11 @@ demo: setup
 	$(VENV)/bin/ipmpi plot demo.h5 --field rho -o demo.png
 	@echo "== wrote demo.h5, demo.xdmf and demo.png"
 
+# two test files at a time (pytest-xdist; a file's tests stay together, so its module fixtures run once): much of
+# the suite is Python's start-up and 1-rank runs, which leave the second core idle
+TEST_JOBS ?= 2
 test: setup
-	$(PY) -m pytest -q tests
+	$(PY) -m pytest -q -n $(TEST_JOBS) --dist loadfile tests
 
 bench: setup
 	$(PY) scaling/benchmark.py --json scaling/results/benchmark.json | tee scaling/results/benchmark.txt

@@ -3,6 +3,7 @@
 
     python scaling/roofline.py [--particles 200000] [--steps 30] [--repeat 3]
     python scaling/roofline.py --quick          # the test suite's size (a check, no figures kept)
+    python scaling/roofline.py --overhead       # the full step's time per step at 100 particles, 1 rank
 
 The prototype does the seed step's transfers and derivatives and nothing else (METHOD.md 3; planar, one
 ideal gas, one particle per cell, walls all round), in four kernels:
@@ -208,6 +209,13 @@ def full_step(n):
     return sim, setup
 
 
+def _seconds(advance, steps):
+    t = time.perf_counter()
+    for _ in range(steps):
+        advance()
+    return (time.perf_counter() - t) / steps
+
+
 def rate(advance, particles, steps):
     t = time.perf_counter()
     for _ in range(steps):
@@ -221,7 +229,17 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="10,000 particles, 10 steps, 1 repeat; nothing written")
+    ap.add_argument("--overhead", action="store_true",
+                    help="the full step at 10 x 10 cells (100 particles), 2000 steps: what a step costs besides its "
+                         "particles, on 1 rank (no messages)")
     a = ap.parse_args(argv)
+    if a.overhead:
+        sim, setup = full_step(10)
+        for _ in range(20):
+            sim.advance(setup.t_end)
+        best = min(_seconds(lambda: sim.advance(setup.t_end), 2000) for _ in range(a.repeat))
+        print(f"full step at {sim.P.n} particles, 1 rank: {1e6 * best:.0f} us per step (best of {a.repeat})")
+        return {"overhead_us": 1e6 * best}
     if a.quick:
         a.particles, a.steps, a.repeat = 10_000, 10, 1
     n = int(round(a.particles ** 0.5))

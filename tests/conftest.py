@@ -45,8 +45,13 @@ def wait_for_steps(proc, timeout=120):
 def warm_cache(tmp_path_factory):
     """Compile the kernels once, before tests start several ranks at once (an output of this session's
     own: an output belongs to one run, and test sessions may run side by side)."""
+    import fcntl
     out = tmp_path_factory.mktemp("warm") / "warm.h5"
-    run_ipmpi(["sod", "--set", "run.t_end=1e-4", "--set", "grid.h=0.01", "--out", out, "--quiet"], check=0)
+    # make test runs two test files at a time (pytest-xdist): one worker compiles, the other waits for it and
+    # then finds the cache warm (the lock file is in the directory the workers' temporary roots share)
+    with open(tmp_path_factory.getbasetemp().parent / "ipmpi-warm-cache.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        run_ipmpi(["sod", "--set", "run.t_end=1e-4", "--set", "grid.h=0.01", "--out", out, "--quiet"], check=0)
     return True
 
 
@@ -86,3 +91,17 @@ def assert_id_matched(pa, pb, keys, rel, label="", select=None):
         scale = np.abs(pa[k]).max()
         np.testing.assert_allclose(pb[k][ob][keep], pa[k][oa][keep], rtol=0, atol=rel * scale,
                                    err_msg=f"{k} {label}")
+
+
+# the slowest files first: make test runs two files at a time (pytest-xdist, --dist loadfile, files handed out in
+# the collection's order), and a slow file left to the end keeps one worker busy while the other has finished
+SLOW_FIRST = ("tests/verification/test_verify_quick.py", "tests/mpi/test_ranks.py",
+              "tests/verification/test_explosives.py", "tests/unit/test_jobs.py", "tests/verification/test_mach.py",
+              "tests/verification/test_shaped_charge.py", "tests/verification/test_solids.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    def rank(item):
+        path = item.nodeid.split("::")[0]
+        return SLOW_FIRST.index(path) if path in SLOW_FIRST else len(SLOW_FIRST)
+    items.sort(key=rank)
