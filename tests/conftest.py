@@ -92,16 +92,3 @@ def assert_id_matched(pa, pb, keys, rel, label="", select=None):
         np.testing.assert_allclose(pb[k][ob][keep], pa[k][oa][keep], rtol=0, atol=rel * scale,
                                    err_msg=f"{k} {label}")
 
-
-# the slowest files first: make test runs two files at a time (pytest-xdist, --dist loadfile, files handed out in
-# the collection's order), and a slow file left to the end keeps one worker busy while the other has finished
-SLOW_FIRST = ("tests/verification/test_verify_quick.py", "tests/mpi/test_ranks.py",
-              "tests/verification/test_explosives.py", "tests/unit/test_jobs.py", "tests/verification/test_mach.py",
-              "tests/verification/test_shaped_charge.py", "tests/verification/test_solids.py")
-
-
-def pytest_collection_modifyitems(session, config, items):
-    def rank(item):
-        path = item.nodeid.split("::")[0]
-        return SLOW_FIRST.index(path) if path in SLOW_FIRST else len(SLOW_FIRST)
-    items.sort(key=rank)
