@@ -7,13 +7,14 @@ the finest quick size's measures into scaling/results/defaults/summary.md.
     python scaling/defaults_table.py --only split # that column only
     python scaling/defaults_table.py --tabulate   # the table again from the CSVs in scaling/results/defaults/
 """
-import csv
-import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
 OUT = ROOT / "results" / "defaults"
+sys.path.insert(0, str(ROOT))
+from verification.columns import rows_of, run_column, write_table  # noqa: E402
+
 # (column, tag, verify.py arguments)
 COLUMNS = [
     ("contract defaults", "contract", ["--contract-defaults"]),
@@ -36,11 +37,7 @@ def run(only=None):
     for _, tag, args in COLUMNS:
         if only and tag not in only:
             continue
-        subprocess.run([sys.executable, str(ROOT / "verify.py"), "--quick", "--stability-ranks", "--jobs", "2",
-                        "--no-peers", "--outdir", str(OUT / tag), *args], check=False)   # a breakdown is a result
-        for stray in (OUT / tag).glob("*.png"):      # verify.py's per-case pictures and summary: the table is here
-            stray.unlink()
-        (OUT / tag / "summary.md").unlink(missing_ok=True)
+        run_column(OUT / tag, ["--stability-ranks", "--jobs", "2", *args], check=False)   # a breakdown is a result
 
 
 def _cell(row, key):
@@ -66,22 +63,13 @@ def tabulate():
              "| case | cells | measure | " + " | ".join(c[0] for c in COLUMNS) + " |",
              "|---|---|---|" + "---|" * len(COLUMNS)]
     for case, keys in MEASURES.items():
-        rows = []
-        for _, tag, _ in COLUMNS:
-            path = OUT / tag / f"{case}.csv"
-            if not path.exists():
-                rows.append(None)
-                continue
-            with open(path) as fh:
-                got = [r for r in csv.DictReader(fh) if r["ranks"] == "1"]
-            rows.append(max(got, key=lambda r: int(r["cells"])) if got else None)
+        rows = [(rows_of(OUT / tag / f"{case}.csv") or [None])[-1] for _, tag, _ in COLUMNS]   # the finest size
         if all(r is None for r in rows):
             continue
         cells = next(r["cells"] for r in rows if r is not None)
         for k in keys:
             lines.append(f"| {case} | {cells} | {k} | " + " | ".join(_cell(r, k) for r in rows) + " |")
-    (OUT / "summary.md").write_text("\n".join(lines) + "\n")
-    print((OUT / "summary.md").read_text())
+    write_table(OUT / "summary.md", lines)
 
 
 if __name__ == "__main__":

@@ -217,10 +217,7 @@ def _seconds(advance, steps):
 
 
 def rate(advance, particles, steps):
-    t = time.perf_counter()
-    for _ in range(steps):
-        advance()
-    return particles * steps / (time.perf_counter() - t)
+    return particles / _seconds(advance, steps)
 
 
 def main(argv=None):

@@ -5,13 +5,14 @@
     python scaling/sensor_shocks.py --only viscosity on    # those settings only
     python scaling/sensor_shocks.py --tabulate   # the table again from the CSVs in scaling/results/sensor/
 """
-import csv
-import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
 OUT = ROOT / "results" / "sensor"
+sys.path.insert(0, str(ROOT))
+from verification.columns import rows_of, run_column, write_table  # noqa: E402
+
 CASES = ["sod", "lax", "sedov_cylindrical", "sedov_spherical", "noh_planar", "noh_cylindrical", "vacuum_expansion"]
 SETTINGS = [("defaults (sensor off)", "off", "false"), ('sensor = "viscosity"', "viscosity", '"viscosity"'),
             ("sensor = true", "on", "true")]
@@ -27,12 +28,7 @@ def run(only=None):
         if only and tag not in only:
             continue
         ranks = ["2"] if tag == "on" else []
-        subprocess.run([sys.executable, str(ROOT / "verify.py"), "--quick", "--cases", *CASES, "--stability-ranks",
-                        *ranks, "--no-peers", "--outdir", str(OUT / tag), "--set", f"numerics.sensor={value}"],
-                       check=True)
-        for stray in (OUT / tag).glob("*.png"):      # verify.py's per-case pictures and summary: the table is here
-            stray.unlink()
-        (OUT / tag / "summary.md").unlink(missing_ok=True)
+        run_column(OUT / tag, ["--cases", *CASES, "--stability-ranks", *ranks, "--set", f"numerics.sensor={value}"])
 
 
 def tabulate():
@@ -43,10 +39,7 @@ def tabulate():
              "", "| case | cells | measure | " + " | ".join(s[0] for s in SETTINGS) + " |",
              "|---|---|---|" + "---|" * len(SETTINGS)]
     for case in CASES:
-        rows = []
-        for _, tag, _ in SETTINGS:
-            with open(OUT / tag / f"{case}.csv") as fh:
-                rows.append([r for r in csv.DictReader(fh) if r["ranks"] == "1"][-1])
+        rows = [rows_of(OUT / tag / f"{case}.csv")[-1] for _, tag, _ in SETTINGS]
         for m in MEASURES[case]:
             lines.append(f"| {case} | {rows[0]['cells']} | {m} | " + " | ".join(f"{float(r[m]):.4g}" for r in rows)
                          + " |")
@@ -58,18 +51,14 @@ def tabulate():
               "e*_R 2.854.", "",
               "| cells | " + " | ".join(f"{s[0]}: dp, du, de" for s in SETTINGS) + " |",
               "|---|" + "---|" * len(SETTINGS)]
-    sod = []
-    for _, tag, _ in SETTINGS:
-        with open(OUT / tag / "sod.csv") as fh:
-            sod.append([r for r in csv.DictReader(fh) if r["ranks"] == "1"])
+    sod = [rows_of(OUT / tag / "sod.csv") for _, tag, _ in SETTINGS]
     for k, r0 in enumerate(sod[0]):
         lines.append(f"| {r0['cells']} | " + " | ".join(
             f"{float(rows[k]['plateau_dp']):.3f}, {float(rows[k]['plateau_du']):.3f}, {float(rows[k]['plateau_de']):+.3f}"
             for rows in sod) + " |")
     lines += ["", "variant_threshold_variance.diff (beside this file): the variant with a threshold on chi and the node "
               "velocity variance as the smoothing's second gate, measured and not kept (README, \"Smooth flow\")."]
-    (OUT / "summary.md").write_text("\n".join(lines) + "\n")
-    print((OUT / "summary.md").read_text())
+    write_table(OUT / "summary.md", lines)
 
 
 if __name__ == "__main__":
