@@ -20,7 +20,7 @@ def warm():
 
     from .deck import Deck, resolve
     from .diagnostics.ledger import totals
-    from .domain.migrate import append, buffer_rows, compact, mark_migrants, pack
+    from .domain.migrate import append, buffer_rows, compact, mark_migrants, pack, pack_columns
     from .schemes import SCHEMES
     from .simulation import Simulation
 
@@ -53,5 +53,6 @@ def warm():
     mark_migrants(P.f, P.n, 0, 0.0, 100.0, np.array([0, 0, 4, 8], dtype=np.int64), dest)
     buf = np.empty((buffer_rows(P), P.n))
     c = pack(P.f, P.iv, P.n, dest, 0, buf)
+    pack_columns(P.f, P.iv, np.arange(P.n, dtype=np.int64), buf)      # the neighbours' copies (ghosts.py)
     n = compact(P.f, P.iv, P.n, dest)
     append(P.f, P.iv, 0, buf, min(c, n))

@@ -20,7 +20,7 @@ from mpi4py import MPI
 
 from ..step.order import touching
 from .messages import swap_probed, swap_sized
-from .migrate import append, buffer_rows
+from .migrate import append, buffer_rows, pack_columns
 
 
 GHOST_TAG = 71       # the copies' messages (and 72; probed for their size)
@@ -45,7 +45,6 @@ def exchange_ghosts(dom, P, geo, ints, bc, shp):
     sent = 0
     if dom.size == 1:
         return plan, sent
-    nf = P.f.shape[0]
     NB = buffer_rows(P)
     for axis, (minus, plus) in ((0, (dom.zm, dom.zp)), (1, (dom.rm, dom.rp))):
         if dom.dims[axis] == 1:
@@ -60,9 +59,7 @@ def exchange_ghosts(dom, P, geo, ints, bc, shp):
             if to == MPI.PROC_NULL:
                 idx = idx[:0]
             buf = np.empty((NB, idx.size))
-            buf[:nf] = P.f[:, idx]
-            buf[nf::2] = P.iv[:, idx] >> 32
-            buf[nf + 1::2] = P.iv[:, idx] & 0xFFFFFFFF
+            pack_columns(P.f, P.iv, idx, buf)
             bufs.append((to, idx, buf))
             sent += buf.nbytes if to != MPI.PROC_NULL else 0
         # one message each way, both at once, their sizes probed (messages.py)

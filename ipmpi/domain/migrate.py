@@ -50,21 +50,33 @@ def buffer_rows(P):
     return P.f.shape[0] + 2 * P.iv.shape[0]
 
 
+@njit(cache=True, inline="always")
+def _pack_one(f, iv, k, buf, c):
+    """Particle k into column c of a buffer (rows: see buffer_rows)."""
+    nf = f.shape[0]
+    for s in range(nf):
+        buf[s, c] = f[s, k]
+    for s in range(iv.shape[0]):
+        buf[nf + 2 * s, c] = iv[s, k] >> 32
+        buf[nf + 2 * s + 1, c] = iv[s, k] & 0xFFFFFFFF
+
+
 @njit(cache=True)
 def pack(f, iv, n, dest, code, buf):
     """Copy the particles with dest == code into buf[:, :count] (rows: see buffer_rows)."""
-    nf = f.shape[0]
-    ni = iv.shape[0]
     c = 0
     for k in range(n):
         if dest[k] == code:
-            for s in range(nf):
-                buf[s, c] = f[s, k]
-            for s in range(ni):
-                buf[nf + 2 * s, c] = iv[s, k] >> 32
-                buf[nf + 2 * s + 1, c] = iv[s, k] & 0xFFFFFFFF
+            _pack_one(f, iv, k, buf, c)
             c += 1
     return c
+
+
+@njit(cache=True)
+def pack_columns(f, iv, idx, buf):
+    """Copy the particles idx[0], idx[1], ... into buf's columns 0, 1, ... (the neighbours' copies, ghosts.py)."""
+    for c in range(idx.size):
+        _pack_one(f, iv, idx[c], buf, c)
 
 
 @njit(cache=True)
